@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.20)
+project(r2s2 VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+option(BUILD_SHARED_LIBS "Build r2s2 libraries as shared objects" ON)
+option(R2S2_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(R2s2Warnings)
+
+# All third-party packages come from Debian 12.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+find_package(CLI11 2.0 REQUIRED CONFIG)
+find_package(PNG REQUIRED)
+find_package(OpenEXR 3 REQUIRED CONFIG)
+find_package(Threads REQUIRED)
+find_package(embree 3 CONFIG)
+find_package(TinyGLTF CONFIG)
+find_package(Torch CONFIG QUIET)
+
+add_subdirectory(core)
+foreach(module sim train)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
+    add_subdirectory(${module})
+  endif()
+endforeach()
+add_subdirectory(tools)
+add_subdirectory(bench)
+
+if(R2S2_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# CMake package so other projects can find_package(r2s2) and link r2s2::core.
+include(CMakePackageConfigHelpers)
+set(R2S2_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/r2s2")
+install(EXPORT r2s2Targets NAMESPACE r2s2:: DESTINATION "${R2S2_CMAKE_DIR}")
+configure_package_config_file(cmake/r2s2Config.cmake.in
+  "${CMAKE_CURRENT_BINARY_DIR}/r2s2Config.cmake" INSTALL_DESTINATION "${R2S2_CMAKE_DIR}")
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/r2s2ConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/r2s2Config.cmake"
+  "${CMAKE_CURRENT_BINARY_DIR}/r2s2ConfigVersion.cmake" DESTINATION "${R2S2_CMAKE_DIR}")
+install(DIRECTORY configs/ DESTINATION "${CMAKE_INSTALL_DATADIR}/r2s2/configs")

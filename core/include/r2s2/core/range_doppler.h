@@ -1,0 +1,51 @@
+#pragma once
+// Range and Doppler processing: the one path for synthetic and real cubes (r2s2 process, the trainer, import).
+#include <memory>
+
+#include "r2s2/core/array.h"
+#include "r2s2/core/radar_config.h"
+#include "r2s2/core/window.h"
+
+namespace r2s2 {
+
+struct RangeDopplerOptions {
+  WindowSpec range_window{WindowKind::Hann};    // window over fast-time samples; default Hann
+  WindowSpec doppler_window{WindowKind::Hann};  // window over chirps; default Hann
+  bool remove_dc = false;              // subtract each chirp's mean sample (ADC DC offset); default off
+  bool remove_static_clutter = false;  // subtract the mean over chirps per range bin (zero-Doppler notch); default off
+  bool compensate_tdm = true;          // undo the Doppler phase between TDM transmitters; default on
+  int threads = 0;                     // worker threads; 0 = all cores
+};
+
+// Unnormalised FFTs with coherent-gain-normalised windows: a complex tone of amplitude A at an exact bin
+// gives |rd| = A * samples * chirps. Real sampling keeps the samples/2 positive-frequency bins.
+class RangeDopplerProcessor {
+ public:
+  RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options = {});
+  ~RangeDopplerProcessor();
+  RangeDopplerProcessor(const RangeDopplerProcessor&) = delete;
+  RangeDopplerProcessor& operator=(const RangeDopplerProcessor&) = delete;
+
+  // adc: (virtual channels, chirps per channel, samples); throws r2s2::Error naming both shapes on mismatch.
+  RangeDopplerCube process(const AdcCube& adc) const;
+  void process_into(const AdcCube& adc, RangeDopplerCube& out) const;
+
+  const RadarConfig& config() const;
+  const RangeDopplerOptions& options() const;
+  int range_bins() const;
+  int doppler_bins() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Multiplies each virtual channel by exp(-j 2 pi f_D slot T_chirp) per Doppler bin, so a moving target's
+// phase across transmitters matches a simultaneous MIMO capture. Valid for unaliased velocities.
+void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config);
+
+// Reorders a TDM chirp stream, laid out (chirp in firing order = loop * tx_count + slot, rx, sample),
+// into an AdcCube with virtual channel = slot * rx_count + rx.
+AdcCube assemble_tdm(const Array3<cfloat>& chirps_rx_samples, const RadarConfig& config);
+
+}  // namespace r2s2

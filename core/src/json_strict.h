@@ -1,0 +1,87 @@
+#pragma once
+// Strict JSON object reading shared by every r2s2 config loader (private to core's .cpp files):
+// a missing required key, a wrong type or an unknown key is an r2s2::Error naming source and key.
+#include <nlohmann/json.hpp>
+
+#include <set>
+#include <string>
+
+#include "r2s2/core/error.h"
+
+namespace r2s2::detail {
+
+using nlohmann::json;
+
+class ObjectReader {
+ public:
+  ObjectReader(const json& object, std::string source, std::string prefix)
+      : object_(object), source_(std::move(source)), prefix_(std::move(prefix)) {
+    if (!object_.is_object()) fail("", "must be a JSON object");
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
+    std::string where = key.empty() ? prefix_ : qualified(key);
+    throw Error(source_ + ": " + (where.empty() ? std::string("document") : "key '" + where + "'") + ": " + reason);
+  }
+
+  std::string qualified(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+  const std::string& source() const { return source_; }
+  bool has(const std::string& key) const { return object_.contains(key); }
+
+  const json& raw(const std::string& key) {
+    if (!object_.contains(key)) fail(key, "is required but missing");
+    used_.insert(key);
+    return object_.at(key);
+  }
+
+  template <class T>
+  T get(const std::string& key) {
+    const json& v = raw(key);
+    try {
+      check_kind<T>(v, key);
+      return v.get<T>();
+    } catch (const json::exception& e) {
+      fail(key, std::string("has the wrong type (") + e.what() + ")");
+    }
+  }
+
+  template <class T>
+  T get_or(const std::string& key, const T& fallback) {
+    if (!object_.contains(key)) return fallback;
+    return get<T>(key);
+  }
+
+  ObjectReader child(const std::string& key) { return ObjectReader(raw(key), source_, qualified(key)); }
+
+  // Every key not read is an error (Mitsuba-style strictness).
+  void finish() const {
+    for (auto it = object_.begin(); it != object_.end(); ++it)
+      if (!used_.count(it.key())) fail(it.key(), "is not a known key");
+  }
+
+ private:
+  template <class T>
+  void check_kind(const json& v, const std::string& key) const {
+    if constexpr (std::is_same_v<T, bool>) {
+      if (!v.is_boolean()) fail(key, "must be a boolean");
+    } else if constexpr (std::is_integral_v<T>) {
+      if (!v.is_number_integer()) fail(key, "must be an integer");
+    } else if constexpr (std::is_floating_point_v<T>) {
+      if (!v.is_number()) fail(key, "must be a number");
+      if (v.is_number_float() && !std::isfinite(v.get<double>())) fail(key, "must be finite");
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (!v.is_string()) fail(key, "must be a string");
+    }
+  }
+
+  const json& object_;
+  std::string source_;
+  std::string prefix_;
+  std::set<std::string> used_;
+};
+
+// Parses text as JSON, turning parse errors into r2s2::Error naming the source.
+json parse_json(const std::string& text, const std::string& source);
+json read_json_file(const std::string& path);
+
+}  // namespace r2s2::detail

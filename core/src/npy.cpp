@@ -1,0 +1,163 @@
+#include "r2s2/core/npy.h"
+
+#include <cmath>
+#include <cstring>
+#include <regex>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+
+namespace r2s2 {
+
+namespace {
+
+std::size_t dtype_size(NpyDtype d) {
+  switch (d) {
+    case NpyDtype::Int16: return 2;
+    case NpyDtype::Float32: return 4;
+    case NpyDtype::Complex64: return 8;
+  }
+  return 0;
+}
+
+const char* dtype_descr(NpyDtype d) {
+  switch (d) {
+    case NpyDtype::Int16: return "<i2";
+    case NpyDtype::Float32: return "<f4";
+    case NpyDtype::Complex64: return "<c8";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::size_t NpyArray::element_count() const {
+  std::size_t n = 1;
+  for (std::size_t s : shape) n *= s;
+  return n;
+}
+
+NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source) {
+  static const char magic[] = "\x93NUMPY";
+  if (f.size() < 10 || std::memcmp(f.data(), magic, 6) != 0) throw Error(source + ": not a .npy file (bad magic)");
+  const int major = f[6];
+  std::size_t header_len = 0, header_start = 0;
+  if (major == 1) {
+    header_len = f[8] | (f[9] << 8);
+    header_start = 10;
+  } else if (major == 2 || major == 3) {
+    if (f.size() < 12) throw Error(source + ": truncated .npy header");
+    header_len = static_cast<std::size_t>(f[8]) | (static_cast<std::size_t>(f[9]) << 8) |
+                 (static_cast<std::size_t>(f[10]) << 16) | (static_cast<std::size_t>(f[11]) << 24);
+    header_start = 12;
+  } else {
+    throw Error(source + ": unsupported .npy format version " + std::to_string(major));
+  }
+  if (header_start + header_len > f.size()) throw Error(source + ": truncated .npy header");
+  std::string header(reinterpret_cast<const char*>(f.data() + header_start), header_len);
+
+  std::smatch m;
+  if (!std::regex_search(header, m, std::regex("'descr'\\s*:\\s*'([^']*)'")))
+    throw Error(source + ": malformed .npy header (no descr): " + header);
+  const std::string descr = m[1];
+  NpyArray out;
+  if (descr == "<i2" || descr == "|i2") out.dtype = NpyDtype::Int16;
+  else if (descr == "<f4") out.dtype = NpyDtype::Float32;
+  else if (descr == "<c8") out.dtype = NpyDtype::Complex64;
+  else throw Error(source + ": unsupported dtype '" + descr + "' (supported: <i2, <f4, <c8)");
+  if (!std::regex_search(header, m, std::regex("'fortran_order'\\s*:\\s*(True|False)")))
+    throw Error(source + ": malformed .npy header (no fortran_order)");
+  if (m[1] == "True") throw Error(source + ": Fortran-ordered arrays are not supported; save with C order");
+  if (!std::regex_search(header, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)")))
+    throw Error(source + ": malformed .npy header (no shape)");
+  std::string dims = m[1];
+  std::regex int_re("\\s*(\\d+)\\s*,?");
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), int_re); it != std::sregex_iterator(); ++it)
+    out.shape.push_back(static_cast<std::size_t>(std::stoull((*it)[1])));
+  const std::size_t data_start = header_start + header_len;
+  const std::size_t expected = out.element_count() * dtype_size(out.dtype);
+  const std::size_t found = f.size() - data_start;
+  if (found < expected)
+    throw Error(source + ": truncated data: expected " + std::to_string(expected) + " bytes, found " +
+                std::to_string(found));
+  if (found > expected)
+    throw Error(source + ": trailing data: expected " + std::to_string(expected) + " bytes, found " +
+                std::to_string(found));
+  out.bytes.assign(f.begin() + static_cast<long>(data_start), f.end());
+  return out;
+}
+
+NpyArray read_npy(const std::string& path) { return parse_npy(read_binary_file(path), path); }
+
+void write_npy(const std::string& path, const NpyArray& a) {
+  std::string shape = "(";
+  for (std::size_t i = 0; i < a.shape.size(); ++i) shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 ? "," : (i + 1 < a.shape.size() ? ", " : ""));
+  shape += ")";
+  std::string header = std::string("{'descr': '") + dtype_descr(a.dtype) + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  // Pad so the data starts on a 64-byte boundary, header ends with '\n'.
+  std::size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header += '\n';
+  if (header.size() > 65535) throw Error(path + ": .npy header too long");
+  std::vector<std::uint8_t> out;
+  out.reserve(10 + header.size() + a.bytes.size());
+  const char magic[] = "\x93NUMPY\x01\x00";
+  out.insert(out.end(), magic, magic + 8);
+  out.push_back(static_cast<std::uint8_t>(header.size() & 0xff));
+  out.push_back(static_cast<std::uint8_t>(header.size() >> 8));
+  out.insert(out.end(), header.begin(), header.end());
+  out.insert(out.end(), a.bytes.begin(), a.bytes.end());
+  write_file_atomic(path, out.data(), out.size());
+}
+
+Array3<cfloat> read_cube_npy(const std::string& path) {
+  NpyArray a = read_npy(path);
+  if (a.shape.size() != 3)
+    throw Error(path + ": expected a 3-D array (channels, chirps, samples), got " + std::to_string(a.shape.size()) + "-D");
+  Array3<cfloat> cube(a.shape[0], a.shape[1], a.shape[2]);
+  const std::size_t n = cube.size();
+  cfloat* dst = cube.data();
+  if (a.dtype == NpyDtype::Complex64) {
+    std::memcpy(dst, a.bytes.data(), n * sizeof(cfloat));
+  } else if (a.dtype == NpyDtype::Float32) {
+    const float* src = reinterpret_cast<const float*>(a.bytes.data());
+    for (std::size_t i = 0; i < n; ++i) dst[i] = cfloat(src[i], 0.0f);
+  } else {
+    const std::int16_t* src = reinterpret_cast<const std::int16_t*>(a.bytes.data());
+    for (std::size_t i = 0; i < n; ++i) dst[i] = cfloat(static_cast<float>(src[i]), 0.0f);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(dst[i].real()) || !std::isfinite(dst[i].imag()))
+      throw Error(path + ": element " + std::to_string(i) + " is NaN or infinite");
+  return cube;
+}
+
+void write_cube_npy(const std::string& path, const Array3<cfloat>& cube) {
+  NpyArray a;
+  a.dtype = NpyDtype::Complex64;
+  a.shape = {cube.dim(0), cube.dim(1), cube.dim(2)};
+  a.bytes.resize(cube.size() * sizeof(cfloat));
+  std::memcpy(a.bytes.data(), cube.data(), a.bytes.size());
+  write_npy(path, a);
+}
+
+void write_real_cube_npy(const std::string& path, const Array3<cfloat>& cube) {
+  NpyArray a;
+  a.dtype = NpyDtype::Float32;
+  a.shape = {cube.dim(0), cube.dim(1), cube.dim(2)};
+  a.bytes.resize(cube.size() * sizeof(float));
+  float* dst = reinterpret_cast<float*>(a.bytes.data());
+  for (std::size_t i = 0; i < cube.size(); ++i) dst[i] = cube.data()[i].real();
+  write_npy(path, a);
+}
+
+void write_float_npy(const std::string& path, const std::vector<std::size_t>& shape, const float* data) {
+  NpyArray a;
+  a.dtype = NpyDtype::Float32;
+  a.shape = shape;
+  a.bytes.resize(a.element_count() * sizeof(float));
+  std::memcpy(a.bytes.data(), data, a.bytes.size());
+  write_npy(path, a);
+}
+
+}  // namespace r2s2
