@@ -1,0 +1,28 @@
+#pragma once
+// Each r2s2 subcommand lives in its own tools/cmd_*.cpp and registers itself here, so adding a command
+// never touches main.cpp. Commands are thin: they parse options and call the libraries.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace r2s2::tools {
+
+struct CommandEntry {
+  std::string name;
+  std::function<void(CLI::App& app)> add;  // adds the subcommand and its callback to the root app
+};
+
+std::vector<CommandEntry>& command_registry();
+
+struct RegisterCommand {
+  RegisterCommand(std::string name, std::function<void(CLI::App&)> add) {
+    command_registry().push_back({std::move(name), std::move(add)});
+  }
+};
+
+// Parses a thread-count option: 0 means all cores.
+int resolve_threads(int requested);
+
+}  // namespace r2s2::tools
