@@ -12,3 +12,7 @@ foreach(module sim train import)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+add_test(NAME consumer_find_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 300)
