@@ -1,0 +1,81 @@
+#include "r2s2/core/point_targets.h"
+
+#include <cmath>
+#include <random>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/parallel.h"
+
+namespace r2s2 {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatterer>& targets,
+                          const PointTargetCubeOptions& options) {
+  cfg.validate();
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const PointScatterer& t = targets[i];
+    if (!std::isfinite(t.range_m) || !std::isfinite(t.velocity_mps) || !std::isfinite(t.azimuth_rad) ||
+        !std::isfinite(t.elevation_rad) || !std::isfinite(t.amplitude) || !std::isfinite(t.phase_rad))
+      throw Error("point targets: target " + std::to_string(i) + " has a non-finite parameter");
+  }
+  if (!(options.noise_power >= 0.0)) throw Error("point targets: noise_power must be non-negative");
+  const auto va = cfg.virtual_array();
+  const auto& w = cfg.waveform;
+  const bool real = w.sampling == Sampling::Real;
+  AdcCube cube(va.size(), w.chirp_loops_per_frame, w.samples_per_chirp);
+  const std::size_t rows = va.size() * static_cast<std::size_t>(w.chirp_loops_per_frame);
+  parallel_for(rows, options.threads, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t row = r0; row < r1; ++row) {
+      const std::size_t ch = row / w.chirp_loops_per_frame, loop = row % w.chirp_loops_per_frame;
+      const double t_chirp = loop * cfg.loop_period_s() + va[ch].tdm_slot * cfg.chirp_period_s();
+      cfloat* out = cube.row(ch, loop);
+      for (const PointScatterer& t : targets) {
+        const double ux = std::sin(t.azimuth_rad) * std::cos(t.elevation_rad), uy = std::sin(t.elevation_rad),
+                     uz = -std::cos(t.azimuth_rad) * std::cos(t.elevation_rad);
+        const auto& p = va[ch].position_m;
+        const double offset = -(p[0] * ux + p[1] * uy + p[2] * uz);
+        for (int s = 0; s < w.samples_per_chirp; ++s) {
+          const double t_fast = w.adc_start_time_s + s / w.sample_rate_hz;
+          const double tau = (2.0 * (t.range_m + t.velocity_mps * (t_chirp + t_fast)) + offset) / kSpeedOfLight;
+          const double phase = 2.0 * kPi * (w.start_frequency_hz * tau + w.chirp_slope_hz_per_s * tau * t_fast) + t.phase_rad;
+          out[s] += real ? cfloat(static_cast<float>(t.amplitude * std::cos(phase)), 0.0f)
+                         : cfloat(static_cast<float>(t.amplitude * std::cos(phase)),
+                                  static_cast<float>(t.amplitude * std::sin(phase)));
+        }
+      }
+    }
+  });
+  if (options.noise_power > 0) {
+    // Sequential draw so the noise is identical for any thread count.
+    std::mt19937_64 rng(options.seed);
+    std::normal_distribution<double> g(0.0, std::sqrt(real ? options.noise_power : options.noise_power / 2));
+    for (std::size_t i = 0; i < cube.size(); ++i)
+      cube.data()[i] += cfloat(static_cast<float>(g(rng)), real ? 0.0f : static_cast<float>(g(rng)));
+  }
+  return cube;
+}
+
+std::vector<PointScatterer> demo_point_targets(const RadarConfig& cfg) {
+  const double rmax = cfg.max_range_m(), vmax = cfg.max_velocity_mps();
+  const double deg = kPi / 180.0;
+  // (range fraction, velocity fraction, azimuth deg, amplitude)
+  const double table[][4] = {{0.15, 0.0, 0.0, 1.0},   {0.3, -0.4, -20.0, 0.5}, {0.45, 0.25, 15.0, 0.7},
+                             {0.6, 0.0, -35.0, 0.4},  {0.6, 0.0, 30.0, 0.4},   {0.75, -0.6, 5.0, 0.3},
+                             {0.75, -0.6, 12.0, 0.3}, {0.9, 0.5, -8.0, 0.25}};
+  std::vector<PointScatterer> out;
+  for (const auto& row : table) {
+    PointScatterer p;
+    p.range_m = row[0] * rmax;
+    p.velocity_mps = row[1] * vmax;
+    p.azimuth_rad = row[2] * deg;
+    p.amplitude = row[3];
+    p.phase_rad = 0.7 * static_cast<double>(out.size());
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace r2s2
