@@ -30,7 +30,7 @@ AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatter
   parallel_for(rows, options.threads, [&](std::size_t r0, std::size_t r1) {
     for (std::size_t row = r0; row < r1; ++row) {
       const std::size_t ch = row / w.chirp_loops_per_frame, loop = row % w.chirp_loops_per_frame;
-      const double t_chirp = loop * cfg.loop_period_s() + va[ch].tdm_slot * cfg.chirp_period_s();
+      const double t_chirp = static_cast<double>(loop) * cfg.loop_period_s() + va[ch].tdm_slot * cfg.chirp_period_s();
       cfloat* out = cube.row(ch, loop);
       for (const PointScatterer& t : targets) {
         const double ux = std::sin(t.azimuth_rad) * std::cos(t.elevation_rad), uy = std::sin(t.elevation_rad),
