@@ -546,6 +546,7 @@ std::vector<std::pair<std::size_t, std::size_t>> cell_ranges(std::size_t cells, 
 }
 
 constexpr int kMaxPlotSide = 1 << 14;  // pixels; guards against absurd sizes
+constexpr int kMinDataSide = 128;      // pixels; smaller heat maps cannot carry readable ticks
 
 }  // namespace
 
@@ -565,8 +566,14 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
   if ((opt.target_width == 0 || opt.target_height == 0) && opt.scale < 1)
     throw Error(std::string(where) + ": scale must be >= 1, got " + std::to_string(opt.scale));
   if (opt.text_scale < 0) throw Error(std::string(where) + ": text_scale must be >= 0");
-  const long long w_req = opt.target_width > 0 ? opt.target_width : static_cast<long long>(cols) * opt.scale;
-  const long long h_req = opt.target_height > 0 ? opt.target_height : static_cast<long long>(rows) * opt.scale;
+  // Pixels along an axis: the target, or `scale` per cell raised until the area is legible.
+  auto area_side = [&](std::size_t cells, int target) -> long long {
+    if (target > 0) return target;
+    const long long per_cell = std::max<long long>(
+        opt.scale, (kMinDataSide + static_cast<long long>(cells) - 1) / static_cast<long long>(cells));
+    return static_cast<long long>(cells) * per_cell;
+  };
+  const long long w_req = area_side(cols, opt.target_width), h_req = area_side(rows, opt.target_height);
   if (w_req > kMaxPlotSide || h_req > kMaxPlotSide)
     throw Error(std::string(where) + ": data area of " + std::to_string(w_req) + " x " + std::to_string(h_req) +
                 " pixels is too large (max " + std::to_string(kMaxPlotSide) + ")");
@@ -611,9 +618,17 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
   int left = m.pad + (opt.y_label.empty() ? 0 : m.text_h + 2 * m.gap) + ylab_w + m.gap + m.tick_len + 1;
   left = std::max(left, m.pad + first_x_half);
   int top = m.pad + (opt.title.empty() ? 0 : m.text_h + 2 * m.gap) + m.cap_h / 2;
-  const int bottom = 1 + m.tick_len + m.gap + m.text_h + (opt.x_label.empty() ? 0 : 2 * m.gap + m.text_h) + m.pad;
-  const int right = 1 + bar_gap + bar_w + 1 + m.tick_len + m.gap + clab_w +
-                    (opt.colorbar_label.empty() ? 0 : 2 * m.gap + m.text_h) + m.pad;
+  int bottom = 1 + m.tick_len + m.gap + m.text_h + (opt.x_label.empty() ? 0 : 2 * m.gap + m.text_h) + m.pad;
+  int right = 1 + bar_gap + bar_w + 1 + m.tick_len + m.gap + clab_w +
+              (opt.colorbar_label.empty() ? 0 : 2 * m.gap + m.text_h) + m.pad;
+  // Widen the margins where the title or x label (centred on the data area) or the vertical labels (centred
+  // beside it) are longer than the image would otherwise be.
+  const int half_text_w = std::max(text_width(opt.title, m.scale, true), text_width(opt.x_label, m.scale)) / 2;
+  left += std::max(0, m.pad + half_text_w - W / 2 - left);
+  right += std::max(0, m.pad + half_text_w - (W - W / 2) - right);
+  const int half_text_h = std::max(text_width(opt.y_label, m.scale), text_width(opt.colorbar_label, m.scale)) / 2;
+  top += std::max(0, m.pad + half_text_h - H / 2 - top);
+  bottom += std::max(0, m.pad + half_text_h - (H - H / 2) - bottom);
   RgbImage img(left + W + right, top + H + bottom, kBackground);
   xa.origin = left;
   ya.origin = top;
@@ -646,11 +661,14 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
   draw_y_ticks(img, ca, ct, bar_x + bar_w, m, true);
 
   // Text.
-  if (!opt.title.empty()) draw_centered(img, opt.title, left + W / 2, m.pad, m.scale, true);
+  if (!opt.title.empty())
+    draw_centered(img, opt.title, left + W / 2, top - m.cap_h / 2 - 2 * m.gap - m.text_h, m.scale, true);
   if (!opt.x_label.empty())
     draw_centered(img, opt.x_label, left + W / 2, top + H + 1 + m.tick_len + m.gap + m.text_h + 2 * m.gap, m.scale,
                   false);
-  if (!opt.y_label.empty()) draw_vertical(img, opt.y_label, m.pad, top + H / 2, m.scale);
+  if (!opt.y_label.empty())
+    draw_vertical(img, opt.y_label, left - 1 - m.tick_len - m.gap - ylab_w - 2 * m.gap - m.text_h, top + H / 2,
+                  m.scale);
   if (!opt.colorbar_label.empty())
     draw_vertical(img, opt.colorbar_label, bar_x + bar_w + 1 + m.tick_len + m.gap + clab_w + 2 * m.gap, top + H / 2,
                   m.scale);

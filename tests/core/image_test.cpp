@@ -272,15 +272,18 @@ TEST(Heatmap, SingleBrightCellLandsAtItsPlace) {
   Array2<float> map(rows, cols, 1.0f);  // 0 dB everywhere
   map(hot_r, hot_c) = 1e6f;             // 60 dB
   HeatmapOptions opt;
-  opt.scale = 3;
+  opt.scale = 6;
   opt.title = "one hot cell";
   HeatmapSummary s;
   const RgbImage img = render_heatmap(map, opt, &s);
   const PlotArea& a = s.plot_area;
   EXPECT_NEAR(s.top_db, 60.0, 1e-4);  // 10 log10(1e6), float rounding
   EXPECT_NEAR(s.bottom_db, 0.0, 1e-4);
-  EXPECT_EQ(a.width, static_cast<int>(cols) * opt.scale);
-  EXPECT_EQ(a.height, static_cast<int>(rows) * opt.scale);
+  // 30 columns x 6 px is wide enough; 20 rows x 6 px is under the 128 px minimum, so rows get 7 px.
+  constexpr int kMinDataSide = 128;
+  const int cell_w = opt.scale, cell_h = (kMinDataSide + static_cast<int>(rows) - 1) / static_cast<int>(rows);
+  EXPECT_EQ(a.width, static_cast<int>(cols) * cell_w);
+  EXPECT_EQ(a.height, static_cast<int>(rows) * cell_h);
   // Margins hold the axes, labels and colour bar on every side.
   EXPECT_GT(a.left, 0);
   EXPECT_GT(a.top, 0);
@@ -291,11 +294,11 @@ TEST(Heatmap, SingleBrightCellLandsAtItsPlace) {
   for (int y = a.top; y < a.top + a.height; ++y)
     for (int x = a.left; x < a.left + a.width; ++x) {
       const bool in_cell =
-          (y - a.top) / opt.scale == static_cast<int>(hot_r) && (x - a.left) / opt.scale == static_cast<int>(hot_c);
+          (y - a.top) / cell_h == static_cast<int>(hot_r) && (x - a.left) / cell_w == static_cast<int>(hot_c);
       EXPECT_EQ(img.at(x, y), in_cell ? hot : cold) << "pixel " << x << ", " << y;
       hot_pixels += img.at(x, y) == hot;
     }
-  EXPECT_EQ(hot_pixels, opt.scale * opt.scale);
+  EXPECT_EQ(hot_pixels, cell_w * cell_h);
 }
 
 // Tick marks must be at least this long for the probe row below the frame to hit them.
@@ -344,7 +347,7 @@ TEST(Heatmap, NaNCellsAreGreyAndDbInputUsesMaxDb) {
   HeatmapSummary s;
   const RgbImage img = render_heatmap(map, opt, &s);
   const PlotArea& a = s.plot_area;
-  auto cell = [&](int r, int c) { return img.at(a.left + c * opt.scale, a.top + r * opt.scale); };
+  auto cell = [&](int r, int c) { return img.at(a.left + c * a.width / 4, a.top + r * a.height / 3); };
   EXPECT_EQ(s.nan_cells, 1u);
   EXPECT_EQ(cell(0, 0), kNanColor);
   EXPECT_EQ(cell(1, 1), colormap_color(Colormap::Magma, 1.0));

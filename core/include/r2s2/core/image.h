@@ -106,7 +106,9 @@ struct HeatmapOptions {
   // Top of the colour scale in dB, to draw several maps on one scale; NaN = the map's maximum. Default NaN.
   double max_db = std::numeric_limits<double>::quiet_NaN();
   bool input_is_power = true;  // true: values are linear power (>= 0) drawn as 10 log10; false: already dB
-  int scale = 2;               // pixels per data cell along each axis (nearest neighbour). Default 2
+  // Pixels per data cell along each axis (nearest neighbour), raised per axis where needed to make the data
+  // area at least 128 px, which the ticks need. Default 2.
+  int scale = 2;
   // Data-area size in pixels overriding scale; 0 = cols * scale, rows * scale. When a target is smaller than
   // the data, each pixel shows the maximum of the cells it covers, so single-cell peaks stay visible.
   int target_width = 0, target_height = 0;
