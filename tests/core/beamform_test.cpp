@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "r2s2/core/error.h"
+#include "r2s2/core/fft.h"
 #include "r2s2/core/range_doppler.h"
 #include "test_util.h"
 
@@ -210,7 +211,7 @@ void expect_point_target_in_its_bins(const char* preset, const test::PointTarget
 
 TEST(Beamform, PointTargetLandsInItsBinsRealSampling) {
   test::PointTarget t;
-  t.range_m = 20.3;
+  t.range_m = 20.1;  // bin 40.2
   t.velocity_mps = 1.7;
   t.azimuth_rad = 17.0 * kDeg;
   expect_point_target_in_its_bins("paper-16ch", t);
@@ -301,6 +302,8 @@ TEST(Beamform, CloseFftPairUnresolvedMusicAndEspritResolve) {
   EXPECT_FALSE(two_peaks(fft_profile(rda, s.r, s.d)).resolved);
   const std::vector<cfloat> cell = cell_of(s.rd, s.r, s.d);
   // Single-snapshot MUSIC and ESPRIT with FB smoothing, default options (model order by MDL): both angles.
+  // (In phase at the array centre, FB averaging would not decorrelate the pair and six subarray shifts
+  // barely do, correlation ~0.95: one snapshot then shows one source. That limit is not tested here.)
   // At 40 dB the subspace error moves each estimate by well under a tenth of the separation (~0.36 deg);
   // measured ~0.01 of it.
   constexpr double kSubspaceTolerance = 0.1;  // fraction of the separation, in sine
@@ -493,9 +496,12 @@ TEST(Beamform, ResultsDoNotDependOnThreadCount) {
   const RangeAzimuthMap ma = range_azimuth_map(rd, cfg, BeamformerKind::Music, one);
   const RangeAzimuthMap mb = range_azimuth_map(rd, cfg, BeamformerKind::Music, three);
   EXPECT_TRUE(std::equal(ma.data(), ma.data() + ma.size(), mb.data()));
-  // Reusing the output cube gives the same result.
+  // Reusing the output cube gives the same result, and repeated frames reuse the cached FFT plans.
   RdaCube reuse = b;
+  const std::size_t plans = fft_plan_cache_size();
   fft_beamform_into(rd, cfg, one, reuse);
+  fft_beamform_into(rd, cfg, three, reuse);
+  EXPECT_EQ(fft_plan_cache_size(), plans);
   EXPECT_TRUE(std::equal(a.data(), a.data() + a.size(), reuse.data()));
 }
 
