@@ -111,16 +111,15 @@ int main(int argc, char** argv) {
             fft_c2c(spec.data() + c * M * spec_len, rdbuf.data() + c * R * M, dl);
           }
         });
+        // Beamforming FFTs in FFTW's best layout: one contiguous, zero-padded transform per cell.
         const std::size_t cells = static_cast<std::size_t>(R) * M;
         parallel_for(cells, threads, [&](std::size_t a0, std::size_t a1) {
           FftLayout bl;
           bl.n = nb;
           bl.howmany = static_cast<int>(a1 - a0);
-          bl.in_stride = static_cast<int>(cells);
-          bl.in_dist = 1;
-          bl.out_stride = static_cast<int>(cells);
-          bl.out_dist = 1;
-          fft_c2c(beam_in.data() + a0, beam_out.data() + a0, bl);
+          bl.in_dist = nb;
+          bl.out_dist = nb;
+          fft_c2c(beam_in.data() + a0 * nb, beam_out.data() + a0 * nb, bl);
         });
       },
       secs);
