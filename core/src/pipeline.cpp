@@ -1,6 +1,8 @@
 #include "r2s2/core/pipeline.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "r2s2/core/image.h"
 #include "r2s2/core/io_util.h"
@@ -20,6 +22,23 @@ ProcessOptions with_threads(ProcessOptions o) {
 }
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+// Colour-scale top: a high percentile of the finite positive cells rather than the maximum, so one
+// saturating return (Tx-to-Rx leakage at range zero) does not push the whole scene to the bottom colour.
+double robust_top_db(const Array2<float>& power) {
+  constexpr double kTopPercentile = 0.9995;
+  std::vector<float> v;
+  v.reserve(power.size());
+  for (std::size_t i = 0; i < power.size(); ++i)
+    if (std::isfinite(power.data()[i]) && power.data()[i] > 0) v.push_back(power.data()[i]);
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(kTopPercentile * static_cast<double>(v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return 10.0 * std::log10(static_cast<double>(v[k]));
+}
+
+// Data areas narrower than this (pixels) are stretched so thin maps (32 Doppler bins) stay readable.
+constexpr int kMinPlotWidth = 360;
 
 }  // namespace
 
@@ -71,6 +90,9 @@ void write_processed_frame(const std::string& dir, const ProcessedFrame& f, cons
   rd_opt.x_max = -vmax + vres * static_cast<double>(nd);
   rd_opt.y_min = 0;
   rd_opt.y_max = cfg.range_resolution_m() * static_cast<double>(nr);
+  rd_opt.max_db = robust_top_db(rd_img);
+  rd_opt.target_width = std::max<int>(kMinPlotWidth, static_cast<int>(2 * nd));
+  rd_opt.target_height = std::min<int>(800, std::max<int>(360, static_cast<int>(2 * nr)));
   write_png(dir + "/rd.png", render_heatmap(rd_img, rd_opt));
 
   const std::size_t na = f.range_azimuth.cols();
@@ -82,6 +104,8 @@ void write_processed_frame(const std::string& dir, const ProcessedFrame& f, cons
   ra_opt.x_label = "azimuth (deg)";
   ra_opt.x_min = f.azimuth_axis_rad.empty() ? -90 : f.azimuth_axis_rad.front() * kRadToDeg;
   ra_opt.x_max = f.azimuth_axis_rad.empty() ? 90 : f.azimuth_axis_rad.back() * kRadToDeg;
+  ra_opt.max_db = robust_top_db(ra_img);
+  ra_opt.target_width = std::max<int>(kMinPlotWidth, static_cast<int>(4 * na));
   write_png(dir + "/range_azimuth.png", render_heatmap(ra_img, ra_opt));
 
   HeatmapOptions bev_opt;
@@ -92,6 +116,10 @@ void write_processed_frame(const std::string& dir, const ProcessedFrame& f, cons
   bev_opt.x_max = f.bev.x_max_m;
   bev_opt.y_min = f.bev.y_min_m;
   bev_opt.y_max = f.bev.y_max_m;
+  bev_opt.max_db = robust_top_db(f.bev.image);
+  bev_opt.dynamic_range_db = 40;
+  bev_opt.target_width = std::min<int>(900, static_cast<int>(f.bev.image.cols()));
+  bev_opt.target_height = std::min<int>(450, static_cast<int>(f.bev.image.rows()));
   write_png(dir + "/bev.png", render_heatmap(f.bev.image, bev_opt));
 }
 
