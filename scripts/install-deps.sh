@@ -10,7 +10,12 @@ packages=(
   nlohmann-json3-dev libcli11-dev googletest libgtest-dev libgmock-dev
   libpng-dev zlib1g-dev
   python3 python3-numpy python3-torch
+  chromium
 )
+
+# Node.js runs the glTF validator (tooling only); use the machine's own node and npm when present.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -16,3 +16,7 @@ endforeach()
 add_test(NAME consumer_find_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 300)
+
+add_test(NAME report_renders_in_chromium
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report/check_report_in_chromium.sh $<TARGET_FILE:r2s2>)
+set_tests_properties(report_renders_in_chromium PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -15,6 +15,7 @@ namespace {
 struct DemoArgs {
   std::string out = "out/main", radar;
   int threads = 0;
+  bool quick = false;  // smallest scale, for the report test
 };
 
 std::string fmt(double v, int digits = 2) {
@@ -59,6 +60,7 @@ void add_demo(CLI::App& app) {
   cmd->add_option("--out", a->out, "Output directory")->capture_default_str();
   cmd->add_option("--radar", a->radar, "Radar config JSON")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads (0 = all cores)")->capture_default_str();
+  cmd->add_flag("--quick", a->quick, "Smallest scale (about a minute): for tests of the report");
   cmd->callback([a] {
     make_directories(a->out);
     HtmlReport report("r2s2 main job");

@@ -68,7 +68,14 @@ std::string HtmlReport::html() const {
          "th{background:#eee}caption{font-weight:bold;margin-bottom:4px}\n.row{display:flex;flex-wrap:wrap;gap:16px}\n"
          "figure{margin:0}img{max-width:640px;border:1px solid #ddd}figcaption{font-size:90%;color:#555}\n"
          "pre{background:#f6f6f6;padding:8px;overflow-x:auto}\n</style>\n</head>\n<body>\n<h1>" +
-         html_escape(title_) + "</h1>\n" + body_ + "</body>\n</html>\n";
+         html_escape(title_) + "</h1>\n" + body_ +
+         // Marks the page once every image has decoded (or failed), so headless checks and readers see it.
+         "<p id=\"image-check\" data-state=\"pending\"></p>\n<script>\nwindow.addEventListener('load',function(){"
+         "var imgs=document.images,bad=[];for(var i=0;i<imgs.length;i++){if(!imgs[i].complete||imgs[i].naturalWidth===0)"
+         "bad.push(imgs[i].getAttribute('src'));}var e=document.getElementById('image-check');"
+         "e.setAttribute('data-state',bad.length?'broken':'ok');e.setAttribute('data-images',imgs.length);"
+         "e.textContent=bad.length?('Missing images: '+bad.join(', ')):(imgs.length+' images loaded');});\n</script>\n"
+         "</body>\n</html>\n";
 }
 
 void HtmlReport::write(const std::string& path) const { write_text_atomic(path, html()); }
