@@ -1,0 +1,35 @@
+#pragma once
+// Every simulator setting in one struct, read from a JSON file (r2s2 sim --options FILE). Keys match the
+// field names; any key may be left out (its default stays); an unknown key, a wrong type or a bad value
+// is an r2s2::Error naming the key. Schema and defaults: docs/sim.md, "Options".
+#include <string>
+
+#include "r2s2/sim/synthesis.h"
+#include "r2s2/sim/trace.h"
+
+namespace r2s2::sim {
+
+struct OutputOptions {
+  bool paths = false;   // write frames/NNNNNN.paths.json (the merged scatterers and paths); default off
+  bool camera = false;  // render the camera (RGB, depth, object id) per frame; default off
+  CameraOptions camera_options;
+};
+
+struct SimOptions {
+  TraceOptions trace;
+  SynthesisOptions synthesis;
+  HardwareOptions hardware;
+  // Use the hardware draws a scene generator stored in asset.extras.r2s2.hardware (noise figure, phase noise,
+  // channel errors, I/Q imbalance, DC offset, leakage) in place of the hardware options above; default on.
+  bool scene_hardware = true;
+  // dB, the synthesis truncation error is kept this far below the thermal noise in one range-Doppler cell
+  // (SynthesisOptions::absolute_tolerance_v is set from it); default 20.
+  double noise_margin_db = 20.0;
+  OutputOptions output;
+};
+
+SimOptions sim_options_from_json(const std::string& json_text, const std::string& source);
+SimOptions load_sim_options(const std::string& path);
+std::string sim_options_to_json(const SimOptions& options);  // every key, for provenance
+
+}  // namespace r2s2::sim

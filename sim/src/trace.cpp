@@ -1,0 +1,484 @@
+// Propagation and scattering (docs/sim.md, "Propagation"): primary rays over the field of view, specular
+// chains up to max_bounces, a connection back to the radar from every surface point (shadow-tested), the
+// radar equation per ray tube, and merging by facet chain and cell.
+#include "r2s2/sim/trace.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/parallel.h"
+#include "ray_engine.h"
+#include "scene_impl.h"
+
+namespace r2s2::sim {
+
+using detail::Affine;
+using detail::kPi;
+using detail::M3;
+using detail::V3;
+
+std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
+  auto splitmix = [](std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  return splitmix(a ^ splitmix(b));
+}
+
+namespace {
+
+constexpr int kMaxBounces = 8;
+constexpr double kBoltzmann = 1.380649e-23;  // J/K
+constexpr double kNoiseTemperature = 290.0;  // K, standard reference temperature of kTBF
+constexpr double kEpsilon0 = 8.8541878128e-12;  // F/m
+// Secondary rays start this far off the surface (along its normal) so they do not re-hit it; well below
+// any facet size and any range cell.
+constexpr double kSurfaceOffset_m = 1e-4;
+
+double uniform01(std::uint64_t h) { return static_cast<double>(h >> 11) * (1.0 / 9007199254740992.0); }
+
+struct Key {
+  std::array<std::uint64_t, kMaxBounces> chain{};
+  int length = 0;
+  int az = 0, el = 0, range = 0;
+  bool operator<(const Key& o) const {
+    if (length != o.length) return length < o.length;
+    for (int i = 0; i < length; ++i)
+      if (chain[i] != o.chain[i]) return chain[i] < o.chain[i];
+    if (az != o.az) return az < o.az;
+    if (el != o.el) return el < o.el;
+    return range < o.range;
+  }
+  bool operator==(const Key& o) const { return !(*this < o) && !(o < *this); }
+  std::uint64_t hash() const {
+    std::uint64_t h = mix_seed(static_cast<std::uint64_t>(length), 0x5eed);
+    for (int i = 0; i < length; ++i) h = mix_seed(h, chain[i]);
+    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(az)));
+    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(el)));
+    return mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(range)));
+  }
+};
+
+// One return before merging.
+struct Sample {
+  Key key;
+  double p_spec = 0, p_diff = 0;  // W
+  double length = 0, rate = 0;
+  V3 dep, arr;                    // radar frame
+  std::complex<double> spec_phase{1, 0};  // unit phasor of the reflection coefficients (conjugated, see docs)
+  int object = 0, material = -1, bounces = 1;
+  double incidence = 0;
+};
+
+// Polarisation-averaged Fresnel reflection of a half space with complex permittivity eps.
+struct Fresnel {
+  double power = 0;                // |Gamma|^2 averaged over s and p
+  std::complex<double> phase{1, 0};  // unit phasor of (Gamma_s + Gamma_p) / 2 (both equal at normal incidence)
+};
+Fresnel fresnel(std::complex<double> eps, double cos_i) {
+  const double sin2 = std::max(0.0, 1.0 - cos_i * cos_i);
+  const std::complex<double> root = std::sqrt(eps - sin2);
+  const std::complex<double> gs = (cos_i - root) / (cos_i + root);
+  // Sign chosen so that Gamma_p = Gamma_s at normal incidence.
+  const std::complex<double> gp = -(eps * cos_i - root) / (eps * cos_i + root);
+  Fresnel f;
+  f.power = 0.5 * (std::norm(gs) + std::norm(gp));
+  std::complex<double> sum = gs + gp;
+  double mag = std::abs(sum);
+  f.phase = mag > 1e-12 ? sum / mag : (std::abs(gs) > 0 ? gs / std::abs(gs) : std::complex<double>(1, 0));
+  return f;
+}
+
+struct MaterialConsts {
+  std::complex<double> eps;
+  double roughness = 0;
+  double lobe_rad = 0;
+};
+
+V3 direction_of(double az, double el) { return {std::sin(az) * std::cos(el), std::sin(el), -std::cos(az) * std::cos(el)}; }
+void angles_of(V3 u, double& az, double& el) {
+  az = std::atan2(u.x, -u.z);
+  el = std::asin(std::max(-1.0, std::min(1.0, u.y)));
+}
+
+}  // namespace
+
+struct Tracer::Impl {
+  const Scene* scene = nullptr;
+  detail::RayEngine engine;
+  struct GroupFrame {
+    Affine world;
+    M3 vel_a;  // v(p) = vel_a p + vel_b for points of the group, in world coordinates
+    V3 vel_b;
+  };
+  std::vector<GroupFrame> frame;
+  double prepared_time = std::numeric_limits<double>::quiet_NaN();
+  detail::FrameTransforms transforms;
+
+  void prepare(double t) {
+    if (t == prepared_time) return;
+    const Scene::Impl& s = scene->impl();
+    transforms = s.evaluate(t);
+    std::vector<std::array<float, 12>> xf(s.groups.size());
+    frame.resize(s.groups.size());
+    for (std::size_t g = 0; g < s.groups.size(); ++g) {
+      GroupFrame& gf = frame[g];
+      if (s.groups[g].node < 0) {
+        gf.world = Affine{};
+        gf.vel_a = M3::zero();
+        gf.vel_b = V3(0, 0, 0);
+      } else {
+        const Affine& w = transforms.world[s.groups[g].node];
+        const Affine& r = transforms.world_rate[s.groups[g].node];
+        gf.world = w;
+        // p = A x + b  =>  v = dA x + db = dA A^-1 (p - b) + db.
+        gf.vel_a = r.a * detail::inverse(w.a);
+        gf.vel_b = r.b - gf.vel_a * w.b;
+      }
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) xf[g][i * 4 + j] = static_cast<float>(gf.world.a.m[i][j]);
+        xf[g][i * 4 + 3] = static_cast<float>(gf.world.b[i]);
+      }
+    }
+    engine.set_transforms(xf);
+    prepared_time = t;
+  }
+
+  // World-space triangle of a hit (double precision from the group's vertices).
+  void triangle(std::uint32_t group, std::uint32_t tri, V3& a, V3& b, V3& c) const {
+    const detail::GeometryGroup& g = scene->impl().groups[group];
+    const float* v = g.vertices.data();
+    const std::uint32_t* ix = g.indices.data() + 3 * static_cast<std::size_t>(tri);
+    auto vertex = [&](std::uint32_t k) { return frame[group].world.point(V3(v[3 * k], v[3 * k + 1], v[3 * k + 2])); };
+    a = vertex(ix[0]);
+    b = vertex(ix[1]);
+    c = vertex(ix[2]);
+  }
+};
+
+Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  impl_->scene = &scene;
+  for (const auto& g : scene.impl().groups)
+    impl_->engine.add_group(g.vertices.data(), g.vertices.size() / 3, g.indices.data(), g.triangle_count());
+}
+Tracer::~Tracer() = default;
+
+std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const TraceOptions& opt, std::uint64_t seed,
+                                TraceSummary* summary) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (!(opt.ray_spacing_deg > 0)) throw Error("trace: ray_spacing_deg must be positive");
+  if (opt.max_bounces < 1 || opt.max_bounces > kMaxBounces)
+    throw Error("trace: max_bounces must be between 1 and " + std::to_string(kMaxBounces));
+  if (!(opt.merge_angle_deg > 0)) throw Error("trace: merge_angle_deg must be positive");
+  if (!std::isfinite(time_s)) throw Error("trace: time must be finite");
+  Impl& im = *impl_;
+  im.prepare(time_s);
+  const Scene::Impl& s = im.scene->impl();
+
+  const double deg = kPi / 180.0;
+  const double fov_az = (opt.azimuth_fov_deg > 0 ? opt.azimuth_fov_deg : radar.antenna.azimuth_fov_deg) * deg;
+  const double fov_el = (opt.elevation_fov_deg > 0 ? opt.elevation_fov_deg : radar.antenna.elevation_fov_deg) * deg;
+  const int n_az = std::max(1, static_cast<int>(std::ceil(fov_az / (opt.ray_spacing_deg * deg) - 1e-9)));
+  const int n_el = std::max(1, static_cast<int>(std::ceil(fov_el / (opt.ray_spacing_deg * deg) - 1e-9)));
+  const double d_az = fov_az / n_az, d_el = fov_el / n_el;
+  const double az0 = opt.azimuth_centre_deg * deg - 0.5 * fov_az, el0 = opt.elevation_centre_deg * deg - 0.5 * fov_el;
+  const double max_range = opt.max_range_m > 0 ? opt.max_range_m : radar.max_range_m();
+  const double merge_range = opt.merge_range_m > 0 ? opt.merge_range_m : 0.5 * radar.range_resolution_m();
+  const double merge_angle = opt.merge_angle_deg * deg;
+
+  // Radar pose: origin, rotation (radar frame -> world), velocity of the phase centre.
+  const Affine& rw = im.transforms.world[s.radar_node];
+  const M3 rot = detail::orthonormalized(rw.a);
+  const M3 rot_t = detail::transpose(rot);
+  const V3 origin = rw.b;
+  const V3 radar_velocity = im.transforms.world_rate[s.radar_node].b;
+
+  // Radar equation constants.
+  const double lambda = radar.wavelength_m();
+  const double pt = std::pow(10.0, (radar.hardware.tx_power_dbm - 30.0) / 10.0);
+  const double gt0 = std::pow(10.0, radar.antenna.tx_gain_dbi / 10.0), gr0 = std::pow(10.0, radar.antenna.rx_gain_dbi / 10.0);
+  const double radar_constant = pt * lambda * lambda / std::pow(4 * kPi, 3);
+  const double omega = 2 * kPi * radar.centre_frequency_hz();
+  std::vector<MaterialConsts> mats;
+  for (const RadarMaterial& m : s.materials)
+    mats.push_back({std::complex<double>(m.relative_permittivity, -m.conductivity_s_per_m / (omega * kEpsilon0)),
+                    m.roughness, m.specular_lobe_deg * deg});
+
+  auto gain = [&](V3 u_radar) {
+    double az, el;
+    angles_of(u_radar, az, el);
+    return radar.element_pattern(az, el);
+  };
+
+  std::vector<std::vector<Sample>> rows(static_cast<std::size_t>(n_el));
+  std::vector<std::size_t> row_queries(static_cast<std::size_t>(n_el), 0);
+  parallel_for(static_cast<std::size_t>(n_el), opt.threads, [&](std::size_t r0, std::size_t r1) {
+    double org16[16][3], dir16[16][3];
+    double solid16[16];
+    V3 dep16[16];
+    detail::RayHit hit16[16];
+    for (std::size_t row = r0; row < r1; ++row) {
+      std::vector<Sample>& out = rows[row];
+      std::size_t queries = 0;
+      for (int a0 = 0; a0 < n_az; a0 += 16) {
+        const int count = std::min(16, n_az - a0);
+        for (int k = 0; k < count; ++k) {
+          const int ia = a0 + k;
+          double ja = 0.5, je = 0.5;
+          if (opt.jitter) {
+            std::uint64_t h = mix_seed(mix_seed(seed, row), static_cast<std::uint64_t>(ia));
+            ja = uniform01(h);
+            je = uniform01(mix_seed(h, 1));
+          }
+          const double az = az0 + (ia + ja) * d_az, el = el0 + (static_cast<double>(row) + je) * d_el;
+          const V3 u = direction_of(az, el);
+          dep16[k] = u;
+          const V3 d = rot * u;
+          for (int c = 0; c < 3; ++c) {
+            org16[k][c] = origin[c];
+            dir16[k][c] = d[c];
+          }
+          // Solid angle of the ray's cell.
+          solid16[k] = d_az * (std::sin(el0 + (static_cast<double>(row) + 1) * d_el) - std::sin(el0 + static_cast<double>(row) * d_el));
+        }
+        im.engine.intersect16(count, org16, dir16, opt.min_range_m, 2 * max_range, hit16);
+        queries += static_cast<std::size_t>(count);
+        for (int k = 0; k < count; ++k) {
+          const V3 u_dep = dep16[k];
+          const double gt = gt0 * gain(u_dep);
+          if (gt <= 0) continue;
+          V3 org = origin, dir(dir16[k][0], dir16[k][1], dir16[k][2]);
+          V3 prev_velocity = radar_velocity;
+          double unfolded = 0, length = 0, rate = 0, fraction = 1;
+          std::complex<double> chain_phase(1, 0);
+          Key key;
+          detail::RayHit h = hit16[k];
+          for (int bounce = 1; bounce <= opt.max_bounces; ++bounce) {
+            if (bounce > 1) {
+              double o[3] = {org.x, org.y, org.z}, dd[3] = {dir.x, dir.y, dir.z};
+              h = im.engine.intersect(o, dd, 0.0, 2 * max_range - unfolded);
+              ++queries;
+            }
+            if (h.t < 0) break;
+            V3 a, b, c;
+            im.triangle(h.group, h.triangle, a, b, c);
+            V3 n = detail::normalized(detail::cross(b - a, c - a));
+            double denom = dot(dir, n);
+            double t = std::abs(denom) > 1e-12 ? dot(a - org, n) / denom : h.t;
+            if (!(t > 0) || std::abs(t - h.t) > 1e-3 * (1 + h.t)) t = h.t;  // fall back on Embree's float distance
+            const V3 p = org + t * dir;
+            unfolded += t;
+            length += t;
+            const auto& gf = im.frame[h.group];
+            const V3 v_p = gf.vel_a * p + gf.vel_b;
+            rate += dot(v_p - prev_velocity, dir);
+            if (denom > 0) n = -n;  // face the incoming ray (surfaces are two-sided)
+            const double cos_i = std::max(1e-6, -dot(dir, n));
+            const detail::GeometryGroup& grp = s.groups[h.group];
+            const int mat = grp.triangle_material[h.triangle];
+            const MaterialConsts& mc = mats[static_cast<std::size_t>(mat)];
+            const Fresnel fr = fresnel(mc.eps, cos_i);
+            key.chain[bounce - 1] = (static_cast<std::uint64_t>(h.group) << 32) | h.triangle;
+            key.length = bounce;
+            const V3 mirror = dir - 2 * dot(dir, n) * n;
+
+            // Connection back to the radar.
+            V3 to_radar = origin - p;
+            const double ret = detail::norm(to_radar);
+            const V3 s_dir = (1.0 / ret) * to_radar;
+            const double cos_s = dot(s_dir, n);
+            if (cos_s > 0 && ret > opt.min_range_m && 0.5 * (length + ret) <= max_range) {
+              bool visible = bounce == 1;
+              if (!visible) {
+                const V3 o = p + kSurfaceOffset_m * n;
+                double oo[3] = {o.x, o.y, o.z}, dd[3] = {s_dir.x, s_dir.y, s_dir.z};
+                visible = !im.engine.occluded(oo, dd, 0.0, ret - opt.min_range_m);
+                ++queries;
+              }
+              const V3 u_arr = rot_t * (-1.0 * s_dir);
+              const double gr = gr0 * gain(u_arr);
+              if (visible && gr > 0) {
+                const double area = solid16[k] * unfolded * unfolded / cos_i;
+                const double psi = std::acos(std::max(-1.0, std::min(1.0, dot(mirror, s_dir))));
+                const double w = mc.lobe_rad;
+                const double lobe = std::exp(-psi * psi / (2 * w * w)) / (2 * kPi * w * w);
+                const double sigma_spec = 4 * kPi * (1 - mc.roughness) * fr.power * cos_i * lobe * area;
+                const double sigma_diff = 4 * mc.roughness * fr.power * cos_i * cos_s * area;
+                const double common = radar_constant * gt * gr * fraction / (unfolded * unfolded * ret * ret);
+                Sample smp;
+                smp.key = key;
+                smp.p_spec = common * sigma_spec;
+                smp.p_diff = common * sigma_diff;
+                smp.length = length + ret;
+                smp.rate = rate + dot(radar_velocity - v_p, s_dir);
+                smp.dep = u_dep;
+                smp.arr = u_arr;
+                smp.spec_phase = std::conj(chain_phase * fr.phase);
+                smp.object = grp.triangle_object[h.triangle];
+                smp.material = mat;
+                smp.bounces = bounce;
+                smp.incidence = std::acos(std::min(1.0, cos_i));
+                double az, el;
+                angles_of(u_dep, az, el);
+                smp.key.az = static_cast<int>(std::floor(az / merge_angle));
+                smp.key.el = static_cast<int>(std::floor(el / merge_angle));
+                smp.key.range = static_cast<int>(std::floor(0.5 * smp.length / merge_range));
+                if (smp.p_spec + smp.p_diff > 0) out.push_back(smp);
+              }
+            }
+            // Specular continuation.
+            fraction *= (1 - mc.roughness) * fr.power;
+            chain_phase *= fr.phase;
+            if (fraction < opt.min_specular_fraction) break;
+            org = p + kSurfaceOffset_m * n;
+            dir = mirror;
+            prev_velocity = v_p;
+          }
+        }
+      }
+      row_queries[row] = queries;
+    }
+  });
+
+  // Merge by key (facet chain, departure cell, range cell).
+  std::vector<Sample> all;
+  std::size_t queries = 0;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    all.insert(all.end(), rows[r].begin(), rows[r].end());
+    queries += row_queries[r];
+  }
+  std::vector<std::size_t> order(all.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[a].key < all[b].key; });
+
+  const double noise_per_sample =
+      kBoltzmann * kNoiseTemperature * std::pow(10.0, radar.hardware.noise_figure_db / 10.0) * radar.waveform.sample_rate_hz;
+  const double coherent_gain = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame;
+  const double cull_power = noise_per_sample / coherent_gain * std::pow(10.0, -opt.cull_below_noise_db / 10.0);
+  const double r_sys = radar.hardware.system_impedance_ohm;
+
+  std::vector<Path> paths;
+  std::size_t culled = 0;
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    double ps = 0, pd = 0, wl = 0, wr = 0, wi = 0;
+    V3 dep, arr;
+    std::complex<double> phase_sum(0, 0);
+    const Sample* strongest = &all[order[i]];
+    while (j < order.size() && all[order[j]].key == all[order[i]].key) {
+      const Sample& x = all[order[j]];
+      const double p = x.p_spec + x.p_diff;
+      ps += x.p_spec;
+      pd += x.p_diff;
+      wl += p * x.length;
+      wr += p * x.rate;
+      wi += p * x.incidence;
+      dep += p * x.dep;
+      arr += p * x.arr;
+      phase_sum += x.p_spec * x.spec_phase;
+      if (p > strongest->p_spec + strongest->p_diff) strongest = &x;
+      ++j;
+    }
+    const double p = ps + pd;
+    const Key& key = all[order[i]].key;
+    i = j;
+    if (p < cull_power) {
+      ++culled;
+      continue;
+    }
+    Path path;
+    path.length_m = wl / p;
+    path.length_rate_mps = wr / p;
+    path.departure = detail::normalized(dep).arr();
+    path.arrival = detail::normalized(arr).arr();
+    path.bounces = strongest->bounces;
+    path.object_id = strongest->object;
+    path.material = strongest->material;
+    path.incidence_rad = wi / p;
+    path.power_w = p;
+    const double diffuse_phase = 2 * kPi * uniform01(key.hash());
+    const std::complex<double> spec_unit = std::abs(phase_sum) > 0 ? phase_sum / std::abs(phase_sum) : std::complex<double>(1, 0);
+    const std::complex<double> diffuse = std::sqrt(2 * r_sys * pd) * std::polar(1.0, diffuse_phase);
+    path.amplitude_v = std::sqrt(2 * r_sys * ps) * spec_unit + diffuse;
+    paths.push_back(path);
+    if (opt.reciprocal_paths && path.bounces > 1 && pd > 0 && pd >= cull_power) {
+      Path rev = path;
+      std::swap(rev.departure, rev.arrival);
+      rev.amplitude_v = diffuse;
+      rev.power_w = pd;
+      rev.reciprocal = true;
+      paths.push_back(rev);
+    }
+  }
+  if (summary) {
+    summary->rays = static_cast<std::size_t>(n_az) * static_cast<std::size_t>(n_el);
+    summary->ray_queries = queries;
+    summary->returns = all.size();
+    summary->paths = paths.size();
+    summary->culled = culled;
+    summary->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  }
+  return paths;
+}
+
+CameraImage Tracer::render(double time_s, const CameraOptions& opt, int threads) {
+  if (opt.width < 1 || opt.height < 1) throw Error("camera: width and height must be positive");
+  Impl& im = *impl_;
+  im.prepare(time_s);
+  const Scene& scene = *im.scene;
+  const Scene::Impl& s = scene.impl();
+  const int node = s.camera_node >= 0 ? s.camera_node : s.radar_node;
+  const Affine& cw = im.transforms.world[node];
+  const M3 rot = detail::orthonormalized(cw.a);
+  const V3 origin = cw.b;
+  double yfov = opt.vertical_fov_deg * kPi / 180.0;
+  if (!(yfov > 0)) yfov = scene.camera_yfov_rad();
+  if (!(yfov > 0)) yfov = 60.0 * kPi / 180.0;
+  const double tan_y = std::tan(0.5 * yfov), tan_x = tan_y * opt.width / opt.height;
+  CameraImage img;
+  img.width = opt.width;
+  img.height = opt.height;
+  const std::size_t np = static_cast<std::size_t>(opt.width) * static_cast<std::size_t>(opt.height);
+  img.rgb.assign(3 * np, 0.0f);
+  img.depth_m.assign(np, std::numeric_limits<float>::infinity());
+  img.object_id.assign(np, 0.0f);
+  const V3 light = detail::normalized(rot * V3(0.3, 0.8, 0.5));  // headlight from above and behind the camera
+  const V3 sky(0.55, 0.65, 0.8);
+  parallel_for(static_cast<std::size_t>(opt.height), threads, [&](std::size_t y0, std::size_t y1) {
+    for (std::size_t y = y0; y < y1; ++y)
+      for (int x = 0; x < opt.width; ++x) {
+        const double px = (2.0 * (x + 0.5) / opt.width - 1.0) * tan_x;
+        const double py = (1.0 - 2.0 * (static_cast<double>(y) + 0.5) / opt.height) * tan_y;
+        const V3 d = detail::normalized(rot * V3(px, py, -1.0));
+        double o[3] = {origin.x, origin.y, origin.z}, dd[3] = {d.x, d.y, d.z};
+        detail::RayHit h = im.engine.intersect(o, dd, 0.01, 1e6);
+        const std::size_t i = y * static_cast<std::size_t>(opt.width) + static_cast<std::size_t>(x);
+        if (h.t < 0) {
+          img.rgb[3 * i] = static_cast<float>(sky.x);
+          img.rgb[3 * i + 1] = static_cast<float>(sky.y);
+          img.rgb[3 * i + 2] = static_cast<float>(sky.z);
+          continue;
+        }
+        V3 a, b, c;
+        im.triangle(h.group, h.triangle, a, b, c);
+        V3 n = detail::normalized(detail::cross(b - a, c - a));
+        if (dot(n, d) > 0) n = -n;
+        const detail::GeometryGroup& g = s.groups[h.group];
+        const int gm = g.triangle_gltf_material[h.triangle];
+        std::array<double, 4> base{0.7, 0.7, 0.7, 1};
+        if (gm >= 0) base = s.data.materials[static_cast<std::size_t>(gm)].base_color;
+        const double shade = 0.25 + 0.75 * std::max(0.0, dot(n, light));
+        for (int k = 0; k < 3; ++k) img.rgb[3 * i + static_cast<std::size_t>(k)] = static_cast<float>(base[static_cast<std::size_t>(k)] * shade);
+        img.depth_m[i] = h.t;
+        img.object_id[i] = static_cast<float>(g.triangle_object[h.triangle]);
+      }
+  });
+  return img;
+}
+
+}  // namespace r2s2::sim

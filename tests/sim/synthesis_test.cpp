@@ -1,0 +1,152 @@
+#include "r2s2/sim/synthesis.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "r2s2/core/error.h"
+#include "sim/sim_test_util.h"
+
+namespace r2s2::sim {
+namespace {
+
+using test::kDeg;
+
+// synthesize() computes in float after exact phase reduction in double; errors of a few float ulps per
+// term, summed over a handful of terms, stay below 1e-5 of the amplitude.
+constexpr double kFloatTolerance = 2e-5;  // relative to the amplitude
+// The series tolerance used below (much tighter than the default margin to noise).
+constexpr double kSeriesTolerance = 1e-7;
+
+Path point_path(double range, double velocity, double az, double el, double amplitude) {
+  Path p;
+  p.length_m = 2 * range;
+  p.length_rate_mps = 2 * velocity;
+  auto u = test::direction(az, el);
+  p.departure = {u[0], u[1], u[2]};
+  p.arrival = p.departure;
+  p.amplitude_v = amplitude;
+  return p;
+}
+
+double max_abs_difference(const AdcCube& a, const AdcCube& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, static_cast<double>(std::abs(a.data()[i] - b.data()[i])));
+  return m;
+}
+
+// The synthesis must reproduce the analytic point-target cube of tests/core/test_util.h (docs/conventions.md)
+// for every preset, including TDM timing, array phases, intra-chirp Doppler and range migration.
+TEST(Synthesis, MatchesAnalyticPointTargetsOnEveryPreset) {
+  for (const char* name : {"paper-16ch", "awr1843-usrr", "awr1843-mrr", "ti-cascade-12x16"}) {
+    RadarConfig cfg = load_radar_config(test::preset(name));
+    struct T {
+      double r, v, az, el;
+    };
+    // Slow, fast (range migration over several bins for the wide-band presets) and off-boresight targets.
+    const T targets[] = {{0.31 * cfg.max_range_m(), 0.0, 0.0, 0.0},
+                         {0.55 * cfg.max_range_m(), 0.7 * cfg.max_velocity_mps(), 25 * kDeg, -5 * kDeg},
+                         {0.2 * cfg.max_range_m(), -35.0, -40 * kDeg, 3 * kDeg}};
+    std::vector<Path> paths;
+    AdcCube expected = test::empty_cube(cfg);
+    for (const T& t : targets) {
+      paths.push_back(point_path(t.r, t.v, t.az, t.el, 1.0));
+      test::PointTarget pt;
+      pt.range_m = t.r;
+      pt.velocity_mps = t.v;
+      pt.azimuth_rad = t.az;
+      pt.elevation_rad = t.el;
+      test::add_point_target(expected, cfg, pt);
+    }
+    SynthesisOptions opt;
+    opt.relative_tolerance = kSeriesTolerance;
+    for (int threads : {1, 2}) {
+      opt.threads = threads;
+      SynthesisSummary sum;
+      AdcCube got = synthesize(cfg, paths, opt, &sum);
+      EXPECT_LT(max_abs_difference(got, expected), kFloatTolerance * 3) << name << " threads " << threads;
+      EXPECT_EQ(sum.paths, paths.size());
+      EXPECT_GT(sum.expansion_terms, paths.size()) << name << ": moving targets need series terms";
+    }
+    // The comparison can fail: the same targets with the wrong Doppler sign differ by order 1.
+    std::vector<Path> wrong = paths;
+    for (Path& p : wrong) p.length_rate_mps = -p.length_rate_mps;
+    EXPECT_GT(max_abs_difference(synthesize(cfg, wrong, opt), expected), 0.5) << name;
+  }
+}
+
+TEST(Synthesis, ComplexAmplitudeScalesAndRotatesTheSignal) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  Path p = point_path(7.0, 1.5, 10 * kDeg, 0.0, 1.0);
+  AdcCube a = synthesize(cfg, {p});
+  const std::complex<double> amp = std::polar(2.5, 0.7);
+  p.amplitude_v = amp;
+  AdcCube b = synthesize(cfg, {p});
+  double err = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    err = std::max(err, std::abs(std::complex<double>(b.data()[i]) - amp * std::complex<double>(a.data()[i])));
+  EXPECT_LT(err, kFloatTolerance * std::abs(amp));
+}
+
+TEST(Synthesis, ThreadCountDoesNotChangeABit) {
+  RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
+  std::vector<Path> paths;
+  for (int k = 0; k < 500; ++k)
+    paths.push_back(point_path(2.0 + 0.1 * k, -4.0 + 0.016 * k, (k % 90 - 45) * kDeg, 0.0, 1e-3 * (1 + k % 7)));
+  SynthesisOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  AdcCube a = synthesize(cfg, paths, one), b = synthesize(cfg, paths, two);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(cfloat)), 0);
+}
+
+TEST(Synthesis, RejectsNonFinitePaths) {
+  RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
+  Path p = point_path(5, 0, 0, 0, 1);
+  p.length_m = std::nan("");
+  EXPECT_THROW(synthesize(cfg, {p}), Error);
+}
+
+// Thermal noise power per sample is k T0 F B with B = fs (complex) or fs / 2 (real).
+TEST(Hardware, ThermalNoiseFollowsKTBF) {
+  for (const char* name : {"awr1843-usrr", "paper-16ch"}) {
+    RadarConfig cfg = load_radar_config(test::preset(name));
+    HardwareOptions h;
+    h.phase_noise = false;
+    h.leakage = false;
+    h.quantisation = false;
+    AdcCube cube = test::empty_cube(cfg);
+    apply_hardware(cube, cfg, h, 7, 9);
+    double p = 0;
+    for (std::size_t i = 0; i < cube.size(); ++i) p += std::norm(cube.data()[i]);
+    p /= static_cast<double>(cube.size());
+    const bool complex_sampling = cfg.waveform.sampling == Sampling::Complex;
+    const double lsb = cfg.hardware.adc_full_scale_v / std::pow(2.0, cfg.hardware.adc_bits - 1);
+    const double gain = std::pow(10.0, cfg.hardware.receiver_gain_db / 10.0);
+    const double ktbf = 1.380649e-23 * 290 * std::pow(10.0, cfg.hardware.noise_figure_db / 10) *
+                        (complex_sampling ? cfg.waveform.sample_rate_hz : 0.5 * cfg.waveform.sample_rate_hz);
+    // Variance per component is R k T F B (volts^2); complex sampling has two components.
+    const double expected = (complex_sampling ? 2 : 1) * cfg.hardware.system_impedance_ohm * ktbf * gain / (lsb * lsb);
+    // The sample mean of ~1e5 squared Gaussians is within 1 % of its expectation (4 sigma).
+    constexpr double kMeanTolerance = 0.01;
+    EXPECT_NEAR(p / expected, 1.0, kMeanTolerance) << name;
+  }
+}
+
+TEST(Hardware, QuantisationRoundsAndClips) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  HardwareOptions h;
+  h.thermal_noise = h.phase_noise = h.leakage = false;
+  AdcCube cube = test::empty_cube(cfg);
+  const double lsb = cfg.hardware.adc_full_scale_v / std::pow(2.0, cfg.hardware.adc_bits - 1);
+  const double gain = std::pow(10.0, cfg.hardware.receiver_gain_db / 20.0);
+  cube(0, 0, 0) = cfloat(static_cast<float>(3.4 * lsb / gain), static_cast<float>(-2.6 * lsb / gain));
+  cube(0, 0, 1) = cfloat(static_cast<float>(10 * cfg.hardware.adc_full_scale_v / gain), 0.0f);
+  apply_hardware(cube, cfg, h, 1, 1);
+  EXPECT_EQ(cube(0, 0, 0), cfloat(3.0f, -3.0f));
+  EXPECT_EQ(cube(0, 0, 1).real(), static_cast<float>(std::pow(2.0, cfg.hardware.adc_bits - 1) - 1));
+}
+
+}  // namespace
+}  // namespace r2s2::sim
