@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "r2s2/core/error.h"
+#include "r2s2/core/fft.h"
 #include "r2s2/core/parallel.h"
 #include "r2s2/sim/synthesis.h"
 
@@ -115,6 +116,30 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
           for (std::size_t n = 0; n < N; ++n) row[n] = static_cast<float>(prefix[n * sub + r] - prefix[n * sub]);
         }
       }
+    });
+  }
+
+  // Phase noise rotates the analytic signal; a real cube gets its imaginary part back from a Hilbert
+  // transform of each chirp (an FFT with the negative frequencies removed).
+  if (!pn.empty() && !complex_sampling) {
+    parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
+      std::vector<cfloat> spec(N);
+      FftLayout lay;
+      lay.n = static_cast<int>(N);
+      lay.howmany = 1;
+      lay.in_dist = lay.out_dist = static_cast<int>(N);
+      for (std::size_t ch = c0; ch < c1; ++ch)
+        for (std::size_t l = 0; l < L; ++l) {
+          cfloat* row = cube.row(ch, l);
+          for (std::size_t n = 0; n < N; ++n) row[n] = cfloat(row[n].real(), 0.0f);
+          fft_c2c(row, spec.data(), lay);
+          const float scale = 1.0f / static_cast<float>(N);
+          for (std::size_t k = 0; k < N; ++k) {
+            const float f = (k == 0 || 2 * k == N) ? 1.0f : (2 * k < N ? 2.0f : 0.0f);
+            spec[k] *= f * scale;
+          }
+          fft_c2c(spec.data(), row, lay, true);
+        }
     });
   }
 

@@ -144,12 +144,15 @@ void evaluate_sampler(const AnimationSampler& s, double t, double* value, double
   const std::size_t value_offset = cubic ? static_cast<std::size_t>(w) : 0;
   auto key = [&](std::size_t k) { return s.values.data() + k * stride + value_offset; };
   for (int c = 0; c < w; ++c) rate[c] = 0.0;
-  if (n == 1 || t <= s.times.front()) {
+  // Outside the keys the value holds still; on a key the motion of the adjacent segment counts (the right
+  // one, or the last one at the final key), so a frame on a key still sees the motion.
+  if (n == 1 || t < s.times.front()) {
     for (int c = 0; c < w; ++c) value[c] = key(0)[c];
-  } else if (t >= s.times.back()) {
+  } else if (t > s.times.back()) {
     for (int c = 0; c < w; ++c) value[c] = key(n - 1)[c];
   } else {
     std::size_t i = static_cast<std::size_t>(std::upper_bound(s.times.begin(), s.times.end(), t) - s.times.begin()) - 1;
+    i = std::min(i, n - 2);
     const double t0 = s.times[i], dt = s.times[i + 1] - t0, u = (t - t0) / dt;
     const double* v0 = key(i);
     const double* v1 = key(i + 1);

@@ -45,10 +45,11 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     read(r, "jitter", t.jitter);
     read(r, "max_bounces", t.max_bounces);
     if (t.max_bounces < 1 || t.max_bounces > 8) r.fail("max_bounces", "must be between 1 and 8");
-    read(r, "merge_angle_deg", t.merge_angle_deg);
-    positive(r, "merge_angle_deg", t.merge_angle_deg);
+    read(r, "merge_resolution_fraction", t.merge_resolution_fraction);
+    positive(r, "merge_resolution_fraction", t.merge_resolution_fraction);
     read(r, "merge_range_m", t.merge_range_m);
     non_negative(r, "merge_range_m", t.merge_range_m);
+    read(r, "merge_cells", t.merge_cells);
     read(r, "min_range_m", t.min_range_m);
     non_negative(r, "min_range_m", t.min_range_m);
     read(r, "max_range_m", t.max_range_m);
@@ -124,8 +125,9 @@ std::string sim_options_to_json(const SimOptions& o) {
   j["trace"] = {{"ray_spacing_deg", t.ray_spacing_deg},     {"azimuth_fov_deg", t.azimuth_fov_deg},
                 {"elevation_fov_deg", t.elevation_fov_deg}, {"azimuth_centre_deg", t.azimuth_centre_deg},
                 {"elevation_centre_deg", t.elevation_centre_deg}, {"jitter", t.jitter},
-                {"max_bounces", t.max_bounces},             {"merge_angle_deg", t.merge_angle_deg},
-                {"merge_range_m", t.merge_range_m},         {"min_range_m", t.min_range_m},
+                {"max_bounces", t.max_bounces},             {"merge_resolution_fraction", t.merge_resolution_fraction},
+                {"merge_range_m", t.merge_range_m},         {"merge_cells", t.merge_cells},
+                {"min_range_m", t.min_range_m},
                 {"max_range_m", t.max_range_m},             {"min_specular_fraction", t.min_specular_fraction},
                 {"reciprocal_paths", t.reciprocal_paths},   {"cull_below_noise_db", t.cull_below_noise_db}};
   j["synthesis"] = {{"relative_tolerance", s.relative_tolerance},

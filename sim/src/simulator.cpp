@@ -232,7 +232,7 @@ FrameResult FrameSimulator::simulate(int frame_index, double time_s, int threads
 
   SynthesisOptions so = im.options.synthesis;
   so.threads = threads;
-  so.analytic = true;
+  so.analytic = false;  // the hardware model restores the analytic signal of a real cube where it needs it
   if (im.hardware.thermal_noise) {
     // Truncation error per sample below the noise of one range-Doppler cell by noise_margin_db: the error
     // adds coherently over samples x chirps, the noise in power.

@@ -25,15 +25,63 @@ constexpr double kTwoPi = 6.283185307179586476925;
 constexpr int kMaxOrder = 40;  // the group split keeps orders far below this
 
 using MatrixXcf = Eigen::Matrix<std::complex<float>, Eigen::Dynamic, Eigen::Dynamic>;
-using MatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic>;
+using MatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
 using ArrayXXd = Eigen::Array<double, Eigen::Dynamic, Eigen::Dynamic>;
 using ArrayXXf = Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic>;
 
-// exp(j 2 pi phase) for phases in cycles, evaluated in float after exact range reduction in double.
-void unit_phasors(const ArrayXXd& cycles, ArrayXXf& re, ArrayXXf& im) {
-  ArrayXXf angle = (kTwoPi * (cycles - cycles.round())).cast<float>();
+// exp(j 2 pi phase) for phases in cycles, evaluated in float after exact range reduction in double. Adding
+// and subtracting 1.5 * 2^52 rounds to the nearest integer in vector registers (|cycles| < 2^51).
+template <class Cycles>
+void unit_phasors(const Cycles& cycles, ArrayXXf& re, ArrayXXf& im) {
+  constexpr double kRound = 6755399441055744.0;
+  const ArrayXXf angle = (kTwoPi * (cycles - ((cycles + kRound) - kRound))).template cast<float>();
   re = angle.cos();
   im = angle.sin();
+}
+
+// exp(j 2 pi (start_k + step_k i)) for i in [0, n) and paths k in [0, kb): n x kb (paths in columns) or
+// kb x n. Split i = 16 q + r: the phasor is exp(j 2 pi (start + 16 q step)) exp(j 2 pi r step), so each path
+// needs n/16 + 16 sine-cosine pairs (phases reduced exactly in double) and one complex product per entry.
+constexpr int kSplit = 16;
+void linear_phasors(const Eigen::ArrayXd& start, const Eigen::ArrayXd& step, Eigen::Index kb, int n, bool paths_in_rows,
+                    ArrayXXf& re, ArrayXXf& im) {
+  const int nq = (n + kSplit - 1) / kSplit;
+  ArrayXXd hc(nq, kb), lc(kSplit, kb);
+  for (int q = 0; q < nq; ++q) hc.row(q) = (start.head(kb) + (kSplit * q) * step.head(kb)).transpose();
+  for (int r = 0; r < kSplit; ++r) lc.row(r) = (r * step.head(kb)).transpose();
+  ArrayXXf hr, hi, lr, li;
+  unit_phasors(hc, hr, hi);
+  unit_phasors(lc, lr, li);
+  if (!paths_in_rows) {
+    re.resize(n, kb);
+    im.resize(n, kb);
+    // Column k is contiguous: 16-sample runs of lo(., k) scaled by hi(q, k).
+    for (Eigen::Index k = 0; k < kb; ++k) {
+      const float* lrk = &lr(0, k);
+      const float* lik = &li(0, k);
+      float* rek = &re(0, k);
+      float* imk = &im(0, k);
+      for (int q = 0; q < nq; ++q) {
+        const float a = hr(q, k), b = hi(q, k);
+        const int m = std::min(kSplit, n - kSplit * q);
+        float* ro = rek + kSplit * q;
+        float* io = imk + kSplit * q;
+        for (int r = 0; r < m; ++r) {
+          ro[r] = lrk[r] * a - lik[r] * b;
+          io[r] = lrk[r] * b + lik[r] * a;
+        }
+      }
+    }
+  } else {
+    const ArrayXXf hrt = hr.transpose(), hit = hi.transpose(), lrt = lr.transpose(), lit = li.transpose();
+    re.resize(kb, n);
+    im.resize(kb, n);
+    for (int q = 0; q < nq; ++q) {
+      const int m = std::min(kSplit, n - kSplit * q);
+      re.middleCols(kSplit * q, m) = lrt.leftCols(m).colwise() * hrt.col(q) - lit.leftCols(m).colwise() * hit.col(q);
+      im.middleCols(kSplit * q, m) = lrt.leftCols(m).colwise() * hit.col(q) + lit.leftCols(m).colwise() * hrt.col(q);
+    }
+  }
 }
 
 // Smallest order M with error(theta, M) = theta^(M+1) / (M+1)! <= allowed / |amp|.
@@ -71,7 +119,7 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
       throw Error("synthesis: path " + std::to_string(k) + " has a non-finite length, rate or amplitude");
   }
   const Waveform& w = radar.waveform;
-  const int N = w.samples_per_chirp, L = w.chirp_loops_per_frame, ntx = radar.num_tx_in_order(), nrx = radar.num_rx();
+  const int N = w.samples_per_chirp, L = w.chirp_loops_per_frame, ntx = radar.num_tx_in_order();
   const int channels = radar.num_virtual_channels();
   const double f0 = w.start_frequency_hz, S = w.chirp_slope_hz_per_s, c = kSpeedOfLight;
   const double t_chirp = radar.chirp_period_s(), t_loop = radar.loop_period_s();
@@ -96,7 +144,8 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
     groups.push_back(gr);
   }
 
-  // Per-path series order (the same for every channel and group: the longest group bounds theta).
+  // Per-path series order (the same for every channel and group: the longest group bounds theta). Paths are
+  // visited in order of decreasing series order, so in every block the paths needing term m are a prefix.
   double max_half = 0;
   for (const Group& g : groups) max_half = std::max(max_half, g.half_span);
   std::vector<int> order(K);
@@ -106,97 +155,196 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
     order[k] = series_order(theta, std::abs(paths[k].amplitude_v), opt.relative_tolerance, opt.absolute_tolerance_v);
     terms += static_cast<std::size_t>(order[k] + 1);
   }
+  std::vector<std::size_t> visit(K);
+  for (std::size_t k = 0; k < K; ++k) visit[k] = k;
+  std::stable_sort(visit.begin(), visit.end(), [&](std::size_t a, std::size_t b) { return order[a] > order[b]; });
 
   // Fast-time axes.
-  Eigen::ArrayXd tf(N), tf2(N), y(N);
-  for (int n = 0; n < N; ++n) {
-    tf(n) = w.adc_start_time_s + n / w.sample_rate_hz;
-    tf2(n) = tf(n) * tf(n);
-    y(n) = h_f > 0 ? (tf(n) - t_mid) / h_f : 0.0;
-  }
-  const Eigen::VectorXcf ycol = y.cast<std::complex<float>>().matrix();
+  Eigen::ArrayXd y(N);
+  for (int n = 0; n < N; ++n) y(n) = h_f > 0 ? (w.adc_start_time_s + n / w.sample_rate_hz - t_mid) / h_f : 0.0;
+  const Eigen::ArrayXf yf = y.cast<float>();
   const auto va = radar.virtual_array();
-  const std::size_t tasks = static_cast<std::size_t>(channels) * static_cast<std::size_t>(G);
   const std::size_t block = static_cast<std::size_t>(opt.block_paths);
+  const int nrx = radar.num_rx();
 
-  parallel_for(tasks, opt.threads, [&](std::size_t task0, std::size_t task1) {
+  // Real sampling needs only Re(A B) = [Re A, Im A] [Re B; -Im B]: a real GEMM of half the arithmetic.
+  const bool real_output = w.sampling == Sampling::Real && !opt.analytic;
+
+  // Each thread takes a run of channels and walks the paths block by block. Per block it evaluates the
+  // channel-independent fast-time factor A0 once per chirp group and the array factors once per Tx slot
+  // and Rx (A of a channel is their product), then one GEMM per channel and group. Every channel sums
+  // the same blocks in the same order whatever the split, so results do not depend on the thread count.
+  const double t0 = w.adc_start_time_s, dt = 1.0 / w.sample_rate_hz;
+  parallel_for(static_cast<std::size_t>(channels), opt.threads, [&](std::size_t ch0, std::size_t ch1) {
+    const Eigen::Index kmax = static_cast<Eigen::Index>(std::min(block, std::max<std::size_t>(K, 1)));
+    const std::size_t sg_count = static_cast<std::size_t>(ntx) * static_cast<std::size_t>(G);
+    std::vector<ArrayXXf> as_re(sg_count), as_im(sg_count);  // fast-time factor with the Tx array factor, per (slot, group)
+    std::vector<ArrayXXf> rx_re(static_cast<std::size_t>(nrx)), rx_im(static_cast<std::size_t>(nrx));
+    ArrayXXf q_re, q_im, cr, ci, f, br, bi;
+    ArrayXXd quad;
+    MatrixXf left_re, right_re;  // [Re A | Im A] and [Re B; -Im B]
     MatrixXcf left, right;
-    for (std::size_t task = task0; task < task1; ++task) {
-      const int ch = static_cast<int>(task / static_cast<std::size_t>(G));
-      const Group& gr = groups[task % static_cast<std::size_t>(G)];
-      const int lg = gr.l1 - gr.l0;
-      const Vec3& ptx = radar.array.tx_positions_m[va[ch].tx];
-      const Vec3& prx = radar.array.rx_positions_m[va[ch].rx];
-      const int slot = va[ch].tdm_slot;
-      Eigen::ArrayXd tc(lg), x(lg);
-      for (int l = 0; l < lg; ++l) {
-        tc(l) = (gr.l0 + l) * t_loop + slot * t_chirp;
-        x(l) = gr.half_span > 0 ? (tc(l) - gr.centre) / gr.half_span : 0.0;
-      }
-      const Eigen::RowVectorXcf xrow = x.cast<std::complex<float>>().matrix().transpose();
-      Eigen::Map<MatrixXcf> out(cube.plane(static_cast<std::size_t>(ch)) + static_cast<std::size_t>(gr.l0) * N, N, lg);
-      out.setZero();
-      for (std::size_t k0 = 0; k0 < K; k0 += block) {
-        const std::size_t kb = std::min(block, K - k0);
-        // Per-path coefficients (cycles per second of t_f, per second^2, and the slow-time terms).
-        Eigen::ArrayXd alpha(kb), beta(kb), c0(kb), c1(kb), c2(kb), theta(kb);
-        std::size_t cols = 0;
-        for (std::size_t i = 0; i < kb; ++i) {
-          const Path& p = paths[k0 + i];
-          const double d = ptx[0] * p.departure[0] + ptx[1] * p.departure[1] + ptx[2] * p.departure[2] +
-                           prx[0] * p.arrival[0] + prx[1] * p.arrival[1] + prx[2] * p.arrival[2];
-          const double a = (p.length_m - d) / c, b = p.length_rate_mps / c;
-          alpha(i) = f0 * b + S * a + S * b * gr.centre;
-          beta(i) = S * b;
-          c0(i) = f0 * a;
-          c1(i) = f0 * b;
-          c2(i) = S * b * t_mid;
-          theta(i) = kTwoPi * S * b * gr.half_span * h_f;
-          cols += static_cast<std::size_t>(order[k0 + i] + 1);
-        }
-        // Fast-time factors A (N x kb) and slow-time factors B (kb x lg).
-        ArrayXXd fast_cycles = (tf.matrix() * alpha.matrix().transpose() + tf2.matrix() * beta.matrix().transpose()).array();
-        ArrayXXd slow_cycles = (c0.matrix() * Eigen::RowVectorXd::Ones(lg) + c1.matrix() * tc.matrix().transpose() +
-                                c2.matrix() * (tc - gr.centre).matrix().transpose())
-                                   .array();
-        ArrayXXf fre, fim, sre, sim;
-        unit_phasors(fast_cycles, fre, fim);
-        unit_phasors(slow_cycles, sre, sim);
-        left.resize(N, static_cast<Eigen::Index>(cols));
-        right.resize(static_cast<Eigen::Index>(cols), lg);
-        Eigen::Index col = 0;
-        for (std::size_t i = 0; i < kb; ++i) {
-          const std::complex<float> amp(static_cast<float>(paths[k0 + i].amplitude_v.real()),
-                                        static_cast<float>(paths[k0 + i].amplitude_v.imag()));
-          const Eigen::Index ii = static_cast<Eigen::Index>(i);
-          left.col(col).real() = fre.col(ii).matrix();
-          left.col(col).imag() = fim.col(ii).matrix();
-          right.row(col).real() = sre.row(ii).matrix();
-          right.row(col).imag() = sim.row(ii).matrix();
-          right.row(col) *= amp;
-          // Series terms: left y^m A, right (j theta x)^m / m! B.
-          for (int m = 1; m <= order[k0 + i]; ++m, ++col) {
-            left.col(col + 1) = left.col(col).cwiseProduct(ycol);
-            const std::complex<float> step(0.0f, static_cast<float>(theta(ii) / m));
-            right.row(col + 1) = (step * right.row(col)).cwiseProduct(xrow);
-          }
-          ++col;
-        }
-        out.noalias() += left * right;
+    std::vector<MatrixXf> acc_re;  // real-output accumulators per (channel, group) of this thread
+    if (real_output) {
+      acc_re.resize((ch1 - ch0) * static_cast<std::size_t>(G));
+      for (std::size_t i = 0; i < acc_re.size(); ++i) {
+        const Group& gr = groups[i % static_cast<std::size_t>(G)];
+        acc_re[i].setZero(N, gr.l1 - gr.l0);
       }
     }
+    for (std::size_t ch = ch0; ch < ch1; ++ch) Eigen::Map<MatrixXcf>(cube.plane(ch), N, L).setZero();
+    Eigen::ArrayXd alpha0(kmax), beta(kmax), lin(kmax), c1(kmax), c2(kmax), coef(kmax), start(kmax), step(kmax);
+    Eigen::ArrayXf theta(kmax), amp_re(kmax), amp_im(kmax);
+    for (std::size_t k0 = 0; k0 < K; k0 += block) {
+      const Eigen::Index kb = static_cast<Eigen::Index>(std::min(block, K - k0));
+      const int max_order = order[visit[k0]];
+      std::vector<Eigen::Index> prefix(static_cast<std::size_t>(max_order) + 1, 0);  // paths needing term m
+      double max_quadratic = 0;
+      for (Eigen::Index i = 0; i < kb; ++i) {
+        const std::size_t k = visit[k0 + static_cast<std::size_t>(i)];
+        const Path& p = paths[k];
+        const double b = p.length_rate_mps / c;
+        alpha0(i) = f0 * b + S * (p.length_m / c);
+        beta(i) = S * b;
+        lin(i) = f0 * (p.length_m / c);
+        c1(i) = f0 * b;
+        c2(i) = S * b * t_mid;
+        amp_re(i) = static_cast<float>(p.amplitude_v.real());
+        amp_im(i) = static_cast<float>(p.amplitude_v.imag());
+        max_quadratic = std::max(max_quadratic, std::abs(beta(i)) * (N - 1) * (N - 1) * dt * dt);
+        for (int m = 0; m <= order[k]; ++m) prefix[static_cast<std::size_t>(m)] = i + 1;
+      }
+      Eigen::Index cols = 0;
+      for (Eigen::Index n_m : prefix) cols += n_m;
+      // Fast-time phase, cycles: (F + coef) t_f + beta t_f^2 with t_f = t0 + n dt, which is linear in n up to
+      // the quadratic remainder beta n^2 dt^2 (a few milliradians at most; exact below 5 mrad by its Taylor
+      // polynomial to second order, else by sine and cosine).
+      const bool quadratic = max_quadratic > 0;
+      if (quadratic) {
+        quad.resize(N, kb);
+        for (int n = 0; n < N; ++n) quad.row(n) = (beta.head(kb) * (static_cast<double>(n) * n * dt * dt)).transpose();
+        if (kTwoPi * max_quadratic < 5e-3) {
+          const ArrayXXf ph = (kTwoPi * quad).cast<float>();
+          q_re = 1.0f - 0.5f * ph * ph;
+          q_im = ph;
+        } else {
+          unit_phasors(quad, q_re, q_im);
+        }
+      }
+      auto set_coef = [&](const Vec3& pos, bool departure) {
+        for (Eigen::Index i = 0; i < kb; ++i) {
+          const Path& p = paths[visit[k0 + static_cast<std::size_t>(i)]];
+          const Vec3& u = departure ? p.departure : p.arrival;
+          coef(i) = -S * (pos[0] * u[0] + pos[1] * u[1] + pos[2] * u[2]) / c;
+        }
+      };
+      // Rx array factors exp(j 2 pi coef t_f), coef = -S (p_rx . arrival) / c.
+      for (int r = 0; r < nrx; ++r) {
+        set_coef(radar.array.rx_positions_m[r], false);
+        start.head(kb) = coef.head(kb) * t0;
+        step.head(kb) = coef.head(kb) * dt;
+        linear_phasors(start, step, kb, N, false, rx_re[static_cast<std::size_t>(r)], rx_im[static_cast<std::size_t>(r)]);
+      }
+      // Per Tx slot and group: exp(j 2 pi ((f0 b + S L/c + S b t_g - S (p_tx . departure)/c) t_f + beta t_f^2)).
+      for (int s = 0; s < ntx; ++s) {
+        set_coef(radar.array.tx_positions_m[radar.array.tdm_tx_order[s]], true);
+        for (int g = 0; g < G; ++g) {
+          const double tg = groups[static_cast<std::size_t>(g)].centre;
+          const Eigen::ArrayXd F = alpha0.head(kb) + beta.head(kb) * tg + coef.head(kb);
+          start.head(kb) = F * t0 + beta.head(kb) * t0 * t0;
+          step.head(kb) = (F + 2 * beta.head(kb) * t0) * dt;
+          const std::size_t sg = static_cast<std::size_t>(s) * static_cast<std::size_t>(G) + static_cast<std::size_t>(g);
+          linear_phasors(start, step, kb, N, false, as_re[sg], as_im[sg]);
+          if (quadratic) {
+            const ArrayXXf re = as_re[sg] * q_re - as_im[sg] * q_im;
+            as_im[sg] = as_re[sg] * q_im + as_im[sg] * q_re;
+            as_re[sg] = re;
+          }
+        }
+      }
+
+      for (std::size_t ch = ch0; ch < ch1; ++ch) {
+        const std::size_t slot = static_cast<std::size_t>(va[ch].tdm_slot), rx = static_cast<std::size_t>(va[ch].rx);
+        const Vec3& ptx = radar.array.tx_positions_m[va[ch].tx];
+        const Vec3& prx = radar.array.rx_positions_m[va[ch].rx];
+        for (int g = 0; g < G; ++g) {
+          const Group& gr = groups[static_cast<std::size_t>(g)];
+          const int lg = gr.l1 - gr.l0;
+          const double tc0 = gr.l0 * t_loop + static_cast<double>(slot) * t_chirp;
+          Eigen::ArrayXf xf(lg);
+          for (int l = 0; l < lg; ++l)
+            xf(l) = static_cast<float>(gr.half_span > 0 ? (tc0 + l * t_loop - gr.centre) / gr.half_span : 0.0);
+          for (Eigen::Index i = 0; i < kb; ++i) theta(i) = static_cast<float>(kTwoPi * beta(i) * gr.half_span * h_f);
+          // Left term 0: (slot factor) x (Rx factor), real parts in [0, cols), imaginary in [cols, 2 cols).
+          left_re.resize(N, 2 * cols);
+          const std::size_t sg = slot * static_cast<std::size_t>(G) + static_cast<std::size_t>(g);
+          const ArrayXXf& ar = as_re[sg];
+          const ArrayXXf& ai = as_im[sg];
+          const ArrayXXf& er = rx_re[rx];
+          const ArrayXXf& ei = rx_im[rx];
+          left_re.leftCols(kb).array() = ar * er - ai * ei;
+          left_re.middleCols(cols, kb).array() = ar * ei + ai * er;
+          // Right term 0: amp exp(j 2 pi (f0 (L - d)/c + f0 b t_c + S b t_m (t_c - t_g))), linear in the loop.
+          for (Eigen::Index i = 0; i < kb; ++i) {
+            const Path& p = paths[visit[k0 + static_cast<std::size_t>(i)]];
+            const double carrier = lin(i) - f0 * (ptx[0] * p.departure[0] + ptx[1] * p.departure[1] + ptx[2] * p.departure[2] +
+                                                  prx[0] * p.arrival[0] + prx[1] * p.arrival[1] + prx[2] * p.arrival[2]) / c;
+            start(i) = carrier + c1(i) * tc0 + c2(i) * (tc0 - gr.centre);
+            step(i) = (c1(i) + c2(i)) * t_loop;
+          }
+          linear_phasors(start, step, kb, lg, true, cr, ci);
+          br.resize(cols, lg);
+          bi.resize(cols, lg);
+          br.topRows(kb) = cr.colwise() * amp_re.head(kb) - ci.colwise() * amp_im.head(kb);
+          bi.topRows(kb) = cr.colwise() * amp_im.head(kb) + ci.colwise() * amp_re.head(kb);
+          // Series terms: left y^m A, right (j theta x)^m / m! B, each from the previous term.
+          Eigen::Index prev = 0, at = kb;
+          for (int m = 1; m <= max_order; ++m) {
+            const Eigen::Index n_m = prefix[static_cast<std::size_t>(m)];
+            left_re.middleCols(at, n_m) = left_re.middleCols(prev, n_m).array().colwise() * yf;
+            left_re.middleCols(cols + at, n_m) = left_re.middleCols(cols + prev, n_m).array().colwise() * yf;
+            // (re + j im) j F = -im F + j re F with F = theta x / m.
+            f = (theta.head(n_m).matrix() * xf.matrix().transpose()).array() / static_cast<float>(m);
+            br.middleRows(at, n_m) = -bi.middleRows(prev, n_m) * f;
+            bi.middleRows(at, n_m) = br.middleRows(prev, n_m) * f;
+            prev = at;
+            at += n_m;
+          }
+          if (real_output) {
+            right_re.resize(2 * cols, lg);
+            right_re.topRows(cols) = br.matrix();
+            right_re.bottomRows(cols) = -bi.matrix();
+            acc_re[(ch - ch0) * static_cast<std::size_t>(G) + static_cast<std::size_t>(g)].noalias() += left_re * right_re;
+          } else {
+            left.resize(N, cols);
+            right.resize(cols, lg);
+            left.real() = left_re.leftCols(cols);
+            left.imag() = left_re.rightCols(cols);
+            right.real() = br.matrix();
+            right.imag() = bi.matrix();
+            Eigen::Map<MatrixXcf> out(cube.plane(ch) + static_cast<std::size_t>(gr.l0) * N, N, lg);
+            out.noalias() += left * right;
+          }
+        }
+      }
+    }
+    if (real_output)
+      for (std::size_t ch = ch0; ch < ch1; ++ch)
+        for (int g = 0; g < G; ++g) {
+          const Group& gr = groups[static_cast<std::size_t>(g)];
+          Eigen::Map<MatrixXcf> out(cube.plane(ch) + static_cast<std::size_t>(gr.l0) * N, N, gr.l1 - gr.l0);
+          out.real() = acc_re[(ch - ch0) * static_cast<std::size_t>(G) + static_cast<std::size_t>(g)];
+        }
   });
 
-  if (radar.waveform.sampling == Sampling::Real && !opt.analytic)
-    for (std::size_t i = 0; i < cube.size(); ++i) cube.data()[i] = cfloat(cube.data()[i].real(), 0.0f);
   if (summary) {
     summary->paths = K;
     summary->expansion_terms = terms;
     summary->chirp_groups = G;
-    summary->complex_macs = static_cast<double>(terms) * N * L * channels;
+    // Real output: 2 real MACs per term and sample against 4 for a complex MAC.
+    summary->complex_macs = static_cast<double>(terms) * N * L * channels * (real_output ? 0.5 : 1.0);
     summary->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   }
-  (void)nrx;
   return cube;
 }
 

@@ -174,7 +174,7 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
   if (!(opt.ray_spacing_deg > 0)) throw Error("trace: ray_spacing_deg must be positive");
   if (opt.max_bounces < 1 || opt.max_bounces > kMaxBounces)
     throw Error("trace: max_bounces must be between 1 and " + std::to_string(kMaxBounces));
-  if (!(opt.merge_angle_deg > 0)) throw Error("trace: merge_angle_deg must be positive");
+  if (!(opt.merge_resolution_fraction > 0)) throw Error("trace: merge_resolution_fraction must be positive");
   if (!std::isfinite(time_s)) throw Error("trace: time must be finite");
   Impl& im = *impl_;
   im.prepare(time_s);
@@ -188,8 +188,26 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
   const double d_az = fov_az / n_az, d_el = fov_el / n_el;
   const double az0 = opt.azimuth_centre_deg * deg - 0.5 * fov_az, el0 = opt.elevation_centre_deg * deg - 0.5 * fov_el;
   const double max_range = opt.max_range_m > 0 ? opt.max_range_m : radar.max_range_m();
-  const double merge_range = opt.merge_range_m > 0 ? opt.merge_range_m : 0.5 * radar.range_resolution_m();
-  const double merge_angle = opt.merge_angle_deg * deg;
+  const double merge_range = opt.merge_range_m > 0 ? opt.merge_range_m : radar.range_resolution_m();
+  // Direction cells (direction cosines): a fraction of lambda / aperture per axis; 2 (one cell) without aperture.
+  double cell_ux = 2.0, cell_uy = 2.0;
+  {
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const VirtualChannel& v : radar.virtual_array())
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], v.position_m[a]);
+        hi[a] = std::max(hi[a], v.position_m[a]);
+      }
+    const UniformLine ula = radar.azimuth_ula();
+    const double pitch = ula.spacing_m > 0 ? ula.spacing_m : 0.5 * radar.wavelength_m();
+    for (int a = 0; a < 2; ++a) {
+      // Aperture of an array of elements spanning [lo, hi] with pitch p is (hi - lo) + p.
+      const double extent = hi[a] - lo[a];
+      if (extent > 1e-6) (a == 0 ? cell_ux : cell_uy) = opt.merge_resolution_fraction * radar.wavelength_m() / (extent + pitch);
+    }
+  }
+  auto cell_x = [&](V3 u) { return static_cast<int>(std::floor(u.x / cell_ux)); };
+  auto cell_y = [&](V3 u) { return static_cast<int>(std::floor(u.y / cell_uy)); };
 
   // Radar pose: origin, rotation (radar frame -> world), velocity of the phase centre.
   const Affine& rw = im.transforms.world[s.radar_node];
@@ -323,10 +341,8 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
                 smp.material = mat;
                 smp.bounces = bounce;
                 smp.incidence = std::acos(std::min(1.0, cos_i));
-                double az, el;
-                angles_of(u_dep, az, el);
-                smp.key.az = static_cast<int>(std::floor(az / merge_angle));
-                smp.key.el = static_cast<int>(std::floor(el / merge_angle));
+                smp.key.az = cell_x(u_dep);
+                smp.key.el = cell_y(u_dep);
                 smp.key.range = static_cast<int>(std::floor(0.5 * smp.length / merge_range));
                 if (smp.p_spec + smp.p_diff > 0) out.push_back(smp);
               }
@@ -362,8 +378,9 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
   const double cull_power = noise_per_sample / coherent_gain * std::pow(10.0, -opt.cull_below_noise_db / 10.0);
   const double r_sys = radar.hardware.system_impedance_ohm;
 
-  std::vector<Path> paths;
-  std::size_t culled = 0;
+  // Facet merge: one path per (facet chain, departure cell, range cell).
+  std::vector<Path> merged;
+  std::vector<std::uint64_t> merged_hash;
   for (std::size_t i = 0; i < order.size();) {
     std::size_t j = i;
     double ps = 0, pd = 0, wl = 0, wr = 0, wi = 0;
@@ -387,10 +404,6 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
     const double p = ps + pd;
     const Key& key = all[order[i]].key;
     i = j;
-    if (p < cull_power) {
-      ++culled;
-      continue;
-    }
     Path path;
     path.length_m = wl / p;
     path.length_rate_mps = wr / p;
@@ -401,20 +414,99 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
     path.material = strongest->material;
     path.incidence_rad = wi / p;
     path.power_w = p;
-    const double diffuse_phase = 2 * kPi * uniform01(key.hash());
+    // Diffuse power is fully developed speckle: a circular Gaussian factor of unit mean power, fixed by the
+    // key (the same surface patch gives the same speckle from frame to frame).
+    const std::uint64_t h = key.hash();
+    const double u1 = (static_cast<double>(h >> 11) + 1.0) / 9007199254740993.0, u2 = uniform01(mix_seed(h, 7));
+    const std::complex<double> speckle = std::polar(std::sqrt(-std::log(u1)), 2 * kPi * u2);
     const std::complex<double> spec_unit = std::abs(phase_sum) > 0 ? phase_sum / std::abs(phase_sum) : std::complex<double>(1, 0);
-    const std::complex<double> diffuse = std::sqrt(2 * r_sys * pd) * std::polar(1.0, diffuse_phase);
+    const std::complex<double> diffuse = std::sqrt(2 * r_sys * pd) * speckle;
     path.amplitude_v = std::sqrt(2 * r_sys * ps) * spec_unit + diffuse;
-    paths.push_back(path);
-    if (opt.reciprocal_paths && path.bounces > 1 && pd > 0 && pd >= cull_power) {
+    merged.push_back(path);
+    merged_hash.push_back(h);
+    if (opt.reciprocal_paths && path.bounces > 1 && pd > 0) {
       Path rev = path;
       std::swap(rev.departure, rev.arrival);
       rev.amplitude_v = diffuse;
       rev.power_w = pd;
       rev.reciprocal = true;
-      paths.push_back(rev);
+      merged.push_back(rev);
+      merged_hash.push_back(mix_seed(h, 0x7e5));
     }
   }
+
+  // Cell merge: paths of different facets in one range, Doppler and angle cell add coherently, referred to
+  // the centre of the band (where their relative phase is exact).
+  std::vector<Path> paths;
+  if (opt.merge_cells) {
+    struct Cell {
+      std::array<int, 8> k;
+      bool operator<(const Cell& o) const { return k < o.k; }
+      bool operator==(const Cell& o) const { return k == o.k; }
+    };
+    const double vel_cell = 0.5 * radar.velocity_resolution_mps();
+    auto cell_of = [&](const Path& p) {
+      Cell c;
+      c.k = {p.bounces * 2 + (p.reciprocal ? 1 : 0), static_cast<int>(std::floor(0.5 * p.length_m / merge_range)),
+             static_cast<int>(std::floor(0.5 * p.length_rate_mps / vel_cell)), cell_x(V3(p.departure)), cell_y(V3(p.departure)),
+             cell_x(V3(p.arrival)), cell_y(V3(p.arrival)), 0};
+      return c;
+    };
+    std::vector<Cell> cells(merged.size());
+    std::vector<std::size_t> idx(merged.size());
+    for (std::size_t i = 0; i < merged.size(); ++i) {
+      cells[i] = cell_of(merged[i]);
+      idx[i] = i;
+    }
+    std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cells[a] < cells[b]; });
+    const double k_centre = 2 * kPi * radar.centre_frequency_hz() / kSpeedOfLight;
+    for (std::size_t i = 0; i < idx.size();) {
+      std::size_t j = i;
+      double p = 0, wl = 0, wr = 0, wi = 0, strongest = -1;
+      V3 dep, arr;
+      Path out = merged[idx[i]];
+      while (j < idx.size() && cells[idx[j]] == cells[idx[i]]) {
+        const Path& x = merged[idx[j]];
+        p += x.power_w;
+        wl += x.power_w * x.length_m;
+        wr += x.power_w * x.length_rate_mps;
+        wi += x.power_w * x.incidence_rad;
+        dep += x.power_w * V3(x.departure);
+        arr += x.power_w * V3(x.arrival);
+        if (x.power_w > strongest) {
+          strongest = x.power_w;
+          out.object_id = x.object_id;
+          out.material = x.material;
+        }
+        ++j;
+      }
+      if (j - i > 1) {
+        out.length_m = wl / p;
+        out.length_rate_mps = wr / p;
+        out.incidence_rad = wi / p;
+        out.departure = detail::normalized(dep).arr();
+        out.arrival = detail::normalized(arr).arr();
+        std::complex<double> a(0, 0);
+        for (std::size_t m = i; m < j; ++m) {
+          const Path& x = merged[idx[m]];
+          a += x.amplitude_v * std::polar(1.0, k_centre * (x.length_m - out.length_m));
+        }
+        out.amplitude_v = a;
+        out.power_w = std::norm(a) / (2 * r_sys);
+      }
+      paths.push_back(out);
+      i = j;
+    }
+  } else {
+    paths = std::move(merged);
+  }
+  std::size_t culled = 0;
+  std::vector<Path> kept;
+  for (const Path& p : paths) {
+    if (p.power_w < cull_power) ++culled;
+    else kept.push_back(p);
+  }
+  paths = std::move(kept);
   if (summary) {
     summary->rays = static_cast<std::size_t>(n_az) * static_cast<std::size_t>(n_el);
     summary->ray_queries = queries;

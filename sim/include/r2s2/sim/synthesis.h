@@ -61,8 +61,8 @@ struct HardwareOptions {
   double channel_phase_error_deg = 5.0; // deg, standard deviation; default 5
 };
 
-// Applies the hardware model in place to a synthesize(analytic = true) cube in antenna-port volts and
-// returns ADC counts. `frame_seed` drives the noise of this frame; `device_seed` the fixed imperfections
+// Applies the hardware model in place to a synthesize() cube in antenna-port volts and returns ADC counts
+// (a real cube's analytic signal is rebuilt by a Hilbert transform where phase noise needs it). `frame_seed` drives the noise of this frame; `device_seed` the fixed imperfections
 // (DC offsets, channel errors), which stay the same across the frames of a dataset like one real device.
 void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptions& options, std::uint64_t frame_seed,
                     std::uint64_t device_seed, double strongest_path_length_m = 0.0, int threads = 0);

@@ -21,9 +21,14 @@ struct TraceOptions {
   double elevation_centre_deg = 0.0; // deg, elevation of the fan's centre; default 0
   bool jitter = true;                // move each ray to a random point of its cell (seeded per frame); default on
   int max_bounces = 3;               // surface interactions per path, 1 = single-bounce echoes only; default 3
-  double merge_angle_deg = 1.0;      // deg, angular cell (of the departure direction) within which returns of one
-                                     // facet chain merge into one scatterer; default 1
-  double merge_range_m = 0.0;        // m, range cell for merging; 0 = half the radar's range resolution
+  // Returns of one facet chain merge into one scatterer per cell of (range, direction). Direction cells are
+  // in direction cosines (u_x, u_y) of the departure, sized merge_resolution_fraction x lambda / aperture of
+  // the virtual array along x and y (one cell for a dimension without aperture, which cannot resolve it).
+  double merge_resolution_fraction = 0.25;  // of the array's angular resolution; default 0.25
+  double merge_range_m = 0.0;        // m, range cell for merging; 0 = the radar's range resolution
+  bool merge_cells = true;           // then combine paths of different facets that share a range, Doppler and angle
+                                     // cell (range x half the velocity resolution x direction cells) coherently
+                                     // at the band centre; default on
   double min_range_m = 0.05;         // m, rays start this far out (skips the radome); default 0.05
   double max_range_m = 0.0;          // m, paths whose half length exceeds this are dropped (the IF filter);
                                      // 0 = the radar's maximum range
