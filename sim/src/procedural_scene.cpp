@@ -43,34 +43,35 @@ std::uint64_t derive_scene_seed(std::uint64_t dataset_seed, const std::string& k
   return hash_string(kind + "/" + std::to_string(scene_index), dataset_seed);
 }
 
+// Permittivity and conductivity at 77-81 GHz, after ITU-R P.2040 (concrete, brick, wood, glass, metal) and
+// published tissue and vegetation measurements; roughness is the rms surface height.
+const std::vector<RadarMaterialClass>& radar_material_classes() {
+  static const std::vector<RadarMaterialClass> classes = {
+      {"metal", {1.0, 1.0}, {1.0e6, 5.8e7}, {0.00002, 0.0005}},
+      {"concrete", {4.5, 6.5}, {0.6, 2.0}, {0.0008, 0.004}},
+      {"brick", {3.5, 4.5}, {0.02, 0.2}, {0.001, 0.005}},
+      {"asphalt", {2.8, 3.6}, {0.01, 0.1}, {0.0005, 0.002}},
+      {"glass", {6.0, 6.8}, {0.8, 1.6}, {0.000005, 0.00005}},
+      {"vegetation", {5.0, 20.0}, {1.0, 10.0}, {0.01, 0.05}},
+      {"human", {5.5, 7.5}, {25.0, 45.0}, {0.001, 0.004}},
+      {"wood", {1.8, 2.4}, {0.3, 0.7}, {0.0005, 0.003}},
+      {"plastic", {2.2, 3.2}, {0.005, 0.05}, {0.00005, 0.0005}},
+      {"rubber", {2.8, 3.6}, {0.01, 0.1}, {0.0003, 0.002}},
+      {"soil", {3.0, 10.0}, {0.1, 2.0}, {0.005, 0.02}},
+  };
+  return classes;
+}
+
 namespace {
 
 using nlohmann::json;
 
-// Radar material classes. Permittivity and conductivity at 77-81 GHz, after ITU-R P.2040 (concrete,
-// brick, wood, glass, metal) and tissue and vegetation measurements; roughness is the rms surface height.
-struct MaterialClass {
-  const char* name;
-  Range relative_permittivity;
-  Range conductivity;  // S/m
-  Range roughness;     // m, rms height
-};
-const MaterialClass kMaterialClasses[] = {
-    {"metal", {1.0, 1.0}, {1.0e6, 5.8e7}, {0.00002, 0.0005}},
-    {"concrete", {4.5, 6.5}, {0.6, 2.0}, {0.0008, 0.004}},
-    {"brick", {3.5, 4.5}, {0.02, 0.2}, {0.001, 0.005}},
-    {"asphalt", {2.8, 3.6}, {0.01, 0.1}, {0.0005, 0.002}},
-    {"glass", {6.0, 6.8}, {0.8, 1.6}, {0.000005, 0.00005}},
-    {"vegetation", {5.0, 20.0}, {1.0, 10.0}, {0.01, 0.05}},
-    {"human", {5.5, 7.5}, {25.0, 45.0}, {0.001, 0.004}},
-    {"wood", {1.8, 2.4}, {0.3, 0.7}, {0.0005, 0.003}},
-    {"plastic", {2.2, 3.2}, {0.005, 0.05}, {0.00005, 0.0005}},
-    {"rubber", {2.8, 3.6}, {0.01, 0.1}, {0.0003, 0.002}},
-    {"soil", {3.0, 10.0}, {0.1, 2.0}, {0.005, 0.02}},
-};
+using MaterialClass = RadarMaterialClass;
+
+constexpr double kEgoLength = 4.8;  // m, the ego car's slot in its lane
 
 const MaterialClass& material_class(const std::string& name) {
-  for (const auto& c : kMaterialClasses)
+  for (const auto& c : radar_material_classes())
     if (name == c.name) return c;
   throw Error("procedural scene: unknown material class '" + name + "'");
 }
@@ -104,7 +105,7 @@ using Section = std::vector<std::array<double, 2>>;  // (lateral, y), convex
 
 void sweep(MeshBuilder& b, int material, const Centreline& cl, double s0, double s1, const Section& sec, double max_seg) {
   if (s1 <= s0) return;
-  const int n = std::abs(cl.curvature) < 1e-12 ? 1 : std::max(1, static_cast<int>(std::ceil((s1 - s0) / max_seg)));
+  const int n = std::max(1, static_cast<int>(std::ceil((s1 - s0) / max_seg)));
   double lat_c = 0, y_c = 0;
   const double inv = 1.0 / static_cast<double>(sec.size());
   for (const auto& p : sec) lat_c += p[0] * inv, y_c += p[1] * inv;
@@ -159,6 +160,34 @@ struct LaneInfo {
   bool ego_lane = false;
   double speed = 0;         // lane speed, m/s
 };
+
+// Drops meshes no node uses and materials no kept mesh uses, renumbering the rest.
+void prune_unused(SceneDescription& s) {
+  std::vector<int> mesh_map(s.meshes.size(), -1), mat_map(s.materials.size(), -1);
+  for (const auto& n : s.nodes)
+    if (n.mesh >= 0) mesh_map[static_cast<std::size_t>(n.mesh)] = 0;
+  std::vector<SceneMesh> meshes;
+  for (std::size_t i = 0; i < s.meshes.size(); ++i) {
+    if (mesh_map[i] < 0) continue;
+    mesh_map[i] = static_cast<int>(meshes.size());
+    for (const auto& p : s.meshes[i].primitives)
+      if (p.material >= 0) mat_map[static_cast<std::size_t>(p.material)] = 0;
+    meshes.push_back(std::move(s.meshes[i]));
+  }
+  std::vector<SceneMaterial> mats;
+  for (std::size_t i = 0; i < s.materials.size(); ++i) {
+    if (mat_map[i] < 0) continue;
+    mat_map[i] = static_cast<int>(mats.size());
+    mats.push_back(std::move(s.materials[i]));
+  }
+  for (auto& m : meshes)
+    for (auto& p : m.primitives)
+      if (p.material >= 0) p.material = mat_map[static_cast<std::size_t>(p.material)];
+  for (auto& n : s.nodes)
+    if (n.mesh >= 0) n.mesh = mesh_map[static_cast<std::size_t>(n.mesh)];
+  s.meshes = std::move(meshes);
+  s.materials = std::move(mats);
+}
 
 class Generator {
  public:
@@ -242,7 +271,6 @@ class Generator {
   int next_id_ = 1;
   int moving_ = 0, parked_ = 0;
   json draws_ = json::object();
-  json materials_ = json::array();
 
   Centreline road_;
   double s_min_ = -60, s_max_ = 200;
@@ -264,10 +292,10 @@ int Generator::material(const std::string& name, const std::string& cls, std::ar
   Rng r = rng_.fork("material/" + name);
   const MaterialClass& c = material_class(cls);
   const double eps = draw(r, c.relative_permittivity);
-  const double sigma = c.conductivity.max > c.conductivity.min
-                           ? std::exp(r.uniform(std::log(c.conductivity.min), std::log(c.conductivity.max)))
-                           : c.conductivity.min;  // log-uniform: the range spans decades for metals
-  const double rough_m = draw(r, c.roughness);
+  const Range cond = c.conductivity_s_per_m;
+  const double sigma = cond.max > cond.min ? std::exp(r.uniform(std::log(cond.min), std::log(cond.max)))
+                                           : cond.min;  // log-uniform: the range spans decades for metals
+  const double rough_m = draw(r, c.roughness_m);
   SceneMaterial m;
   m.name = name;
   m.base_color = {colour[0], colour[1], colour[2], 1.0};
@@ -275,7 +303,6 @@ int Generator::material(const std::string& name, const std::string& cls, std::ar
   m.roughness = rough;
   json radar = {{"class", cls}, {"relative_permittivity", eps}, {"conductivity_s_per_m", sigma}, {"roughness_m", rough_m}};
   m.extras_json = json{{"radar", radar}}.dump();
-  materials_.push_back({{"name", name}, {"radar", radar}});
   scene_.materials.push_back(std::move(m));
   return static_cast<int>(scene_.materials.size()) - 1;
 }
@@ -398,6 +425,7 @@ int Generator::place_vehicle(const CatalogueEntry& v, const LanePath& p, const s
   json e = object_extras(v.model.cls, role);
   e["size_m"] = {v.model.width, v.model.height, v.model.length};
   e["speed_mps"] = moving ? p.speed : 0.0;
+  e["wheel_radius_m"] = v.model.wheel_radius;
   if (lane_index >= 0) e["lane"] = lane_index;
   n.extras_json = json{{"r2s2", e}}.dump();
   const int node = add_node(std::move(n), true);
@@ -559,7 +587,7 @@ void Generator::fill_lane(Rng& rng, const LaneInfo& lane, int lane_index, double
   std::sort(cars.begin(), cars.end(), [&](const Car& a, const Car& b) { return a.s * lane.dir > b.s * lane.dir; });
   if (lane.ego_lane) {
     // Clear a slot around the ego (s = 0), keep it as a fixed-speed member of the lane.
-    const double ego_half = 2.4, clear = stopped_lane ? 2.0 : 4.0 + 0.9 * ego_speed_;
+    const double ego_half = 0.5 * kEgoLength, clear = stopped_lane ? 2.0 : 4.0 + 0.9 * ego_speed_;
     cars.erase(std::remove_if(cars.begin(), cars.end(),
                               [&](const Car& c) {
                                 return std::abs(c.s) < ego_half + 0.5 * c.e->model.length + clear;
@@ -576,7 +604,7 @@ void Generator::fill_lane(Rng& rng, const LaneInfo& lane, int lane_index, double
     Car& f = cars[i];
     const Car& l = cars[i - 1];
     if (f.ego) continue;
-    const double lf = f.e->model.length, ll = l.ego ? 4.8 : l.e->model.length;
+    const double lf = f.e->model.length, ll = l.ego ? kEgoLength : l.e->model.length;
     const double gap0 = std::abs(l.s - f.s) * stretch - 0.5 * (lf + ll);
     const double slack = (gap0 - 2.0) / T_;
     f.v = std::max(0.0, std::min(f.v, l.v + slack));
@@ -630,8 +658,13 @@ void Generator::place_ego() {
       if (curved) anim_.tracks.push_back(std::move(rot));
     }
   };
+  // The ego occupies a car-sized slot of its lane around the radar (lane -1: on the shoulder).
+  int ego_lane = -1;
+  for (std::size_t i = 0; i < lanes_.size(); ++i)
+    if (lanes_[i].ego_lane) ego_lane = static_cast<int>(i);
   json radar = {{"class", "radar"}, {"role", ego_speed_ > 0 ? "moving" : "static"}, {"speed_mps", ego_speed_},
-                {"height_m", radar_height_}, {"pitch_deg", radar_pitch_deg_}, {"yaw_deg", radar_yaw_deg_}};
+                {"height_m", radar_height_}, {"pitch_deg", radar_pitch_deg_}, {"yaw_deg", radar_yaw_deg_},
+                {"lane", ego_lane}, {"size_m", {1.9, 1.5, kEgoLength}}};
   add_sensor("radar", radar_height_, mount, -1, radar);
   if (opt_.camera) {
     SceneCamera cam;
@@ -1272,6 +1305,7 @@ ProceduralScene Generator::run() {
     add_node(std::move(n), true);
   }
   if (!anim_.tracks.empty()) scene_.animations.push_back(anim_);
+  prune_unused(scene_);
 
   // Hardware-model draws.
   Rng hr = rng_.fork("hardware");
@@ -1327,6 +1361,8 @@ ProceduralScene Generator::run() {
   opt_num("ego_speed_mps", opt_.ego_speed_mps);
   opt_num("radar_height_m", opt_.radar_height_m);
   opt_num("radar_pitch_deg", opt_.radar_pitch_deg);
+  json material_list = json::array();
+  for (const auto& m : scene_.materials) material_list.push_back({{"name", m.name}, {"radar", json::parse(m.extras_json)["radar"]}});
   json counts = json::object();
   for (const auto& [k, v] : counts_) counts[k] = v;
   json radar = {{"node", "radar"}, {"camera_node", opt_.camera ? json("camera") : json(nullptr)},
@@ -1337,7 +1373,7 @@ ProceduralScene Generator::run() {
                  {"ranges", ranges},                   {"draws", draws_},      {"hardware", hwj},
                  {"radar", radar},                     {"object_counts", counts}, {"moving_actors", moving_},
                  {"road", {{"s_min_m", s_min_}, {"s_max_m", s_max_}, {"curvature_per_km", road_.curvature * 1000.0}}},
-                 {"materials", materials_}};
+                 {"materials", material_list}};
   scene_.asset_extras_json = json{{"r2s2", params}}.dump();
   scene_.scene_name = scene_kind_name(opt_.kind) + "_" + std::to_string(opt_.seed);
 

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "r2s2/sim/scene_description.h"
 
@@ -68,6 +69,16 @@ struct ProceduralSceneOptions {
   bool wheel_spin = true;   // animate wheel rotation (micro-Doppler); costs file size
   bool limb_motion = true;  // swing pedestrians' legs and arms (micro-Doppler)
 };
+
+// A radar material class and the ranges its parameters are drawn from for each material of a scene.
+// Written to every material's extras.radar (scenes/README.md).
+struct RadarMaterialClass {
+  std::string name;            // metal, concrete, brick, asphalt, glass, vegetation, human, wood, plastic, rubber, soil
+  Range relative_permittivity;  // real part at 77-81 GHz
+  Range conductivity_s_per_m;   // S/m (drawn log-uniformly)
+  Range roughness_m;            // m, rms surface height
+};
+const std::vector<RadarMaterialClass>& radar_material_classes();
 
 // Hardware-model parameters drawn for this scene (see SceneRanges for units). Per-channel errors are
 // drawn by the consumer from the two standard deviations and channel_error_seed.
