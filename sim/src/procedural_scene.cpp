@@ -43,21 +43,21 @@ std::uint64_t derive_scene_seed(std::uint64_t dataset_seed, const std::string& k
   return hash_string(kind + "/" + std::to_string(scene_index), dataset_seed);
 }
 
-// Permittivity and conductivity at 77-81 GHz, after ITU-R P.2040 (concrete, brick, wood, glass, metal) and
-// published tissue and vegetation measurements; roughness is the rms surface height.
+// Nominal values are those of scenes/materials.json (ITU-R P.2040 for building materials at 77 GHz,
+// published 77 GHz values for the rest); the ranges spread them for sim-to-real robustness.
 const std::vector<RadarMaterialClass>& radar_material_classes() {
   static const std::vector<RadarMaterialClass> classes = {
-      {"metal", {1.0, 1.0}, {1.0e6, 5.8e7}, {0.00002, 0.0005}},
-      {"concrete", {4.5, 6.5}, {0.6, 2.0}, {0.0008, 0.004}},
-      {"brick", {3.5, 4.5}, {0.02, 0.2}, {0.001, 0.005}},
-      {"asphalt", {2.8, 3.6}, {0.01, 0.1}, {0.0005, 0.002}},
-      {"glass", {6.0, 6.8}, {0.8, 1.6}, {0.000005, 0.00005}},
-      {"vegetation", {5.0, 20.0}, {1.0, 10.0}, {0.01, 0.05}},
-      {"human", {5.5, 7.5}, {25.0, 45.0}, {0.001, 0.004}},
-      {"wood", {1.8, 2.4}, {0.3, 0.7}, {0.0005, 0.003}},
-      {"plastic", {2.2, 3.2}, {0.005, 0.05}, {0.00005, 0.0005}},
-      {"rubber", {2.8, 3.6}, {0.01, 0.1}, {0.0003, 0.002}},
-      {"soil", {3.0, 10.0}, {0.1, 2.0}, {0.005, 0.02}},
+      {"metal", {1.0, 1.0}, {1.0e6, 5.8e7}, {0.02, 0.1}, {1.0, 3.0}},
+      {"concrete", {4.5, 6.0}, {0.8, 2.0}, {0.3, 0.5}, {6.0, 10.0}},
+      {"brick", {3.5, 4.5}, {0.02, 0.2}, {0.4, 0.6}, {8.0, 12.0}},
+      {"asphalt", {2.8, 3.6}, {0.2, 0.7}, {0.5, 0.7}, {8.0, 12.0}},
+      {"glass", {6.0, 6.8}, {0.8, 1.6}, {0.01, 0.04}, {0.5, 1.5}},
+      {"vegetation", {6.0, 15.0}, {10.0, 35.0}, {0.8, 1.0}, {15.0, 25.0}},
+      {"human", {5.5, 7.5}, {25.0, 45.0}, {0.2, 0.4}, {8.0, 12.0}},
+      {"wood", {1.8, 2.4}, {0.3, 0.7}, {0.3, 0.5}, {6.0, 10.0}},
+      {"plastic", {2.3, 3.2}, {0.05, 0.25}, {0.05, 0.15}, {3.0, 5.0}},
+      {"rubber", {3.0, 4.0}, {0.4, 1.0}, {0.2, 0.4}, {6.0, 10.0}},
+      {"soil", {3.0, 6.0}, {0.2, 1.0}, {0.6, 0.8}, {12.0, 18.0}},
   };
   return classes;
 }
@@ -234,12 +234,12 @@ class Generator {
     n.scale = {scale.x, scale.y, scale.z};
     json e = object_extras(cls, "static");
     e.update(extra);
-    n.extras_json = json{{"r2s2", e}}.dump();
+    n.extras_json = e.dump();
     return add_node(std::move(n), true);
   }
 
   // ---- materials
-  int material(const std::string& name, const std::string& cls, std::array<double, 3> colour, double metallic, double rough);
+  int material(const std::string& name, const std::string& cls, std::array<double, 3> colour, double metallic, double pbr_rough);
   void make_palette();
 
   // ---- actors
@@ -288,21 +288,22 @@ class Generator {
 };
 
 int Generator::material(const std::string& name, const std::string& cls, std::array<double, 3> colour, double metallic,
-                        double rough) {
+                        double pbr_rough) {
   Rng r = rng_.fork("material/" + name);
   const MaterialClass& c = material_class(cls);
   const double eps = draw(r, c.relative_permittivity);
   const Range cond = c.conductivity_s_per_m;
   const double sigma = cond.max > cond.min ? std::exp(r.uniform(std::log(cond.min), std::log(cond.max)))
                                            : cond.min;  // log-uniform: the range spans decades for metals
-  const double rough_m = draw(r, c.roughness_m);
+  const double rough = draw(r, c.roughness), lobe = draw(r, c.specular_lobe_deg);
   SceneMaterial m;
   m.name = name;
   m.base_color = {colour[0], colour[1], colour[2], 1.0};
   m.metallic = metallic;
-  m.roughness = rough;
-  json radar = {{"class", cls}, {"relative_permittivity", eps}, {"conductivity_s_per_m", sigma}, {"roughness_m", rough_m}};
-  m.extras_json = json{{"radar", radar}}.dump();
+  m.roughness = pbr_rough;
+  m.extras_json = json{{"radar_material", cls}, {"relative_permittivity", eps}, {"conductivity_s_per_m", sigma},
+                       {"roughness", rough}, {"specular_lobe_deg", lobe}}
+                      .dump();
   scene_.materials.push_back(std::move(m));
   return static_cast<int>(scene_.materials.size()) - 1;
 }
@@ -427,7 +428,7 @@ int Generator::place_vehicle(const CatalogueEntry& v, const LanePath& p, const s
   e["speed_mps"] = moving ? p.speed : 0.0;
   e["wheel_radius_m"] = v.model.wheel_radius;
   if (lane_index >= 0) e["lane"] = lane_index;
-  n.extras_json = json{{"r2s2", e}}.dump();
+  n.extras_json = e.dump();
   const int node = add_node(std::move(n), true);
   for (std::size_t i = 0; i < v.model.wheels.size(); ++i) {
     SceneNode w;
@@ -463,7 +464,7 @@ int Generator::place_person(const LanePath& p, double height, const std::string&
   json e = object_extras("pedestrian", moving ? "moving" : "static");
   e["size_m"] = {0.5 * scale, height, 0.35 * scale};
   e["speed_mps"] = moving ? p.speed : 0.0;
-  n.extras_json = json{{"r2s2", e}}.dump();
+  n.extras_json = e.dump();
   const int node = add_node(std::move(n), true);
   const double stride = height * std::clamp(0.8 + 0.25 * (p.speed - 1.4), 0.7, 1.3);  // m per gait cycle
   const double freq = p.speed / stride;
@@ -638,7 +639,7 @@ void Generator::place_ego() {
     V3 x0 = q.position(0);
     n.translation = {x0.x, x0.y, x0.z};
     n.rotation = quat_multiply(heading_quat(q.heading(0)), local);
-    n.extras_json = json{{"r2s2", extras}}.dump();
+    n.extras_json = extras.dump();
     const int node = add_node(std::move(n), true);
     if (ego_speed_ > 0) {
       std::vector<double> times;
@@ -662,7 +663,7 @@ void Generator::place_ego() {
   int ego_lane = -1;
   for (std::size_t i = 0; i < lanes_.size(); ++i)
     if (lanes_[i].ego_lane) ego_lane = static_cast<int>(i);
-  json radar = {{"class", "radar"}, {"role", ego_speed_ > 0 ? "moving" : "static"}, {"speed_mps", ego_speed_},
+  json radar = {{"sensor", "radar"}, {"role", ego_speed_ > 0 ? "moving" : "static"}, {"speed_mps", ego_speed_},
                 {"height_m", radar_height_}, {"pitch_deg", radar_pitch_deg_}, {"yaw_deg", radar_yaw_deg_},
                 {"lane", ego_lane}, {"size_m", {1.9, 1.5, kEgoLength}}};
   add_sensor("radar", radar_height_, mount, -1, radar);
@@ -674,7 +675,7 @@ void Generator::place_ego() {
     cam.znear_m = 0.1;
     cam.zfar_m = 500.0;
     scene_.cameras.push_back(cam);
-    json c = {{"class", "camera"}, {"role", ego_speed_ > 0 ? "moving" : "static"}, {"speed_mps", ego_speed_}, {"height_m", 1.4}};
+    json c = {{"sensor", "camera"}, {"role", ego_speed_ > 0 ? "moving" : "static"}, {"speed_mps", ego_speed_}, {"height_m", 1.4}};
     add_sensor("camera", 1.4, axis_angle({1, 0, 0}, -2.0 * kPi / 180), 0, c);
   }
 }
@@ -699,7 +700,7 @@ void Generator::building_row(Rng& rng, V3 start, V3 along, double length, bool d
     e["size_m"] = {bp.width, H, bp.depth};
     e["floors"] = bp.floors;
     e["curtain_wall"] = bp.curtain_wall;
-    n.extras_json = json{{"r2s2", e}}.dump();
+    n.extras_json = e.dump();
     add_node(std::move(n), true);
     x += w + (rng.chance(0.3) ? rng.uniform(1.0, 5.0) : 0.0);
     ++i;
@@ -1294,14 +1295,14 @@ ProceduralScene Generator::run() {
     SceneNode n;
     n.name = "road";
     n.mesh = add_mesh(road_mesh_.finish("road"));
-    n.extras_json = json{{"r2s2", object_extras("road", "static")}}.dump();
+    n.extras_json = object_extras("road", "static").dump();
     add_node(std::move(n), true);
   }
   if (!rail_mesh_.empty()) {
     SceneNode n;
     n.name = "guardrails";
     n.mesh = add_mesh(rail_mesh_.finish("guardrails"));
-    n.extras_json = json{{"r2s2", object_extras("guardrail", "static")}}.dump();
+    n.extras_json = object_extras("guardrail", "static").dump();
     add_node(std::move(n), true);
   }
   if (!anim_.tracks.empty()) scene_.animations.push_back(anim_);
@@ -1362,7 +1363,7 @@ ProceduralScene Generator::run() {
   opt_num("radar_height_m", opt_.radar_height_m);
   opt_num("radar_pitch_deg", opt_.radar_pitch_deg);
   json material_list = json::array();
-  for (const auto& m : scene_.materials) material_list.push_back({{"name", m.name}, {"radar", json::parse(m.extras_json)["radar"]}});
+  for (const auto& m : scene_.materials) material_list.push_back({{"name", m.name}, {"radar", json::parse(m.extras_json)}});
   json counts = json::object();
   for (const auto& [k, v] : counts_) counts[k] = v;
   json radar = {{"node", "radar"}, {"camera_node", opt_.camera ? json("camera") : json(nullptr)},

@@ -39,10 +39,8 @@ ProceduralSceneOptions options(SceneKind kind, std::uint64_t seed) {
 
 test::Glb encode(const ProceduralSceneOptions& o) { return test::parse_glb(encode_glb(generate_procedural_scene(o).scene)); }
 
-json r2s2_extras(const json& node) {
-  if (node.contains("extras") && node["extras"].contains("r2s2")) return node["extras"]["r2s2"];
-  return json();
-}
+// A node's extras object (null when absent).
+json node_extras(const json& node) { return node.contains("extras") ? node["extras"] : json(); }
 
 using V = std::array<double, 3>;
 V sub(V a, V b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
@@ -94,7 +92,7 @@ TEST(ProceduralScene, RadarNodeLooksDownTheRoadAtItsMountingHeightAndPitch) {
       for (const auto& n : g.doc["nodes"]) radars += n.value("name", "") == "radar";
       ASSERT_EQ(radars, 1);
       const int radar = g.node("radar");
-      const json e = r2s2_extras(g.doc["nodes"][static_cast<std::size_t>(radar)]);
+      const json e = node_extras(g.doc["nodes"][static_cast<std::size_t>(radar)]);
       const json rec = g.doc["asset"]["extras"]["r2s2"]["radar"];
       EXPECT_EQ(rec["node"], "radar");
       EXPECT_NEAR(position(g, radar, 0)[1], e["height_m"].get<double>(), kHeightTolerance);
@@ -119,7 +117,7 @@ int check_speeds(const test::Glb& g, const std::string& what) {
   int checked = 0;
   const auto& nodes = g.doc["nodes"];
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const json e = r2s2_extras(nodes[i]);
+    const json e = node_extras(nodes[i]);
     if (e.is_null() || e.value("role", "") != "moving") continue;
     const double v = e["speed_mps"];
     std::vector<double> times, values;
@@ -160,7 +158,7 @@ TEST(ProceduralScene, WheelsRollWithoutSlipping) {
   const auto& nodes = g.doc["nodes"];
   int wheels = 0;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const json e = r2s2_extras(nodes[i]);
+    const json e = node_extras(nodes[i]);
     if (e.is_null() || e.value("role", "") != "moving" || !e.contains("wheel_radius_m")) continue;
     const double v = e["speed_mps"], r = e["wheel_radius_m"];
     for (int child : nodes[i].value("children", std::vector<int>{})) {
@@ -198,10 +196,10 @@ TEST(ProceduralScene, LaneTrafficNeverOverlapsAndFlowsBothWays) {
     V ego_dir = rotate(rotation(g, g.node("radar"), 0), {0, 0, -1});
     int following = 0, oncoming = 0;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      const json e = r2s2_extras(nodes[i]);
+      const json e = node_extras(nodes[i]);
       if (e.is_null() || !e.contains("lane") || e["lane"].get<int>() < 0) continue;
       lanes[e["lane"].get<int>()].push_back({static_cast<int>(i), e["size_m"][2].get<double>()});
-      if (e["class"] == "radar" || e["role"] != "moving") continue;
+      if (e.contains("sensor") || e["role"] != "moving") continue;
       V d = sub(position(g, static_cast<int>(i), kDuration), position(g, static_cast<int>(i), 0));
       const double along = d[0] * ego_dir[0] + d[2] * ego_dir[2];
       (along > 0 ? following : oncoming)++;
@@ -241,10 +239,10 @@ TEST(ProceduralScene, VehiclesAreShapedNotBoxes) {
   test::Glb g = encode(options(SceneKind::Urban, 1));
   std::map<int, std::string> material_class;
   const auto& mats = g.doc["materials"];
-  for (std::size_t i = 0; i < mats.size(); ++i) material_class[static_cast<int>(i)] = mats[i]["extras"]["radar"]["class"];
+  for (std::size_t i = 0; i < mats.size(); ++i) material_class[static_cast<int>(i)] = mats[i]["extras"]["radar_material"];
   int checked = 0;
   for (const auto& n : g.doc["nodes"]) {
-    const json e = r2s2_extras(n);
+    const json e = node_extras(n);
     if (e.is_null() || !(e["class"] == "car" || e["class"] == "van" || e["class"] == "truck" || e["class"] == "bus")) continue;
     const auto& mesh = g.doc["meshes"][n["mesh"].get<std::size_t>()];
     std::set<std::string> classes;
@@ -277,18 +275,20 @@ TEST(ProceduralScene, MaterialsCarryRadarExtrasWithinTheirClassRanges) {
     test::Glb g = encode(options(kind, 3));
     ASSERT_TRUE(g.doc.contains("materials"));
     for (const auto& m : g.doc["materials"]) {
-      const json r = m["extras"]["radar"];
-      const std::string cls = r["class"];
+      const json r = m["extras"];
+      const std::string cls = r["radar_material"];
       ASSERT_TRUE(table.count(cls)) << cls;
       const auto& c = table[cls];
       seen.insert(cls);
-      const double eps = r["relative_permittivity"], sigma = r["conductivity_s_per_m"], rough = r["roughness_m"];
-      EXPECT_GE(eps, c.relative_permittivity.min) << m["name"];
-      EXPECT_LE(eps, c.relative_permittivity.max) << m["name"];
-      EXPECT_GE(sigma, c.conductivity_s_per_m.min * (1 - 1e-12)) << m["name"];
-      EXPECT_LE(sigma, c.conductivity_s_per_m.max * (1 + 1e-12)) << m["name"];
-      EXPECT_GE(rough, c.roughness_m.min) << m["name"];
-      EXPECT_LE(rough, c.roughness_m.max) << m["name"];
+      auto within = [&](const char* key, Range range, double slack) {
+        const double v = r[key];
+        EXPECT_GE(v, range.min * (1 - slack)) << m["name"] << " " << key;
+        EXPECT_LE(v, range.max * (1 + slack)) << m["name"] << " " << key;
+      };
+      within("relative_permittivity", c.relative_permittivity, 0);
+      within("conductivity_s_per_m", c.conductivity_s_per_m, 1e-12);  // exp(log(x)) rounding
+      within("roughness", c.roughness, 0);
+      within("specular_lobe_deg", c.specular_lobe_deg, 0);
     }
   }
   for (const char* cls : {"metal", "concrete", "asphalt", "glass", "vegetation", "human", "rubber", "plastic"})
@@ -346,7 +346,7 @@ TEST(ProceduralScene, OptionsOverrideTheDraws) {
   EXPECT_EQ(p["radar"]["stationary"], true);
   EXPECT_EQ(p["options"]["ego_speed_mps"], 0.0);
   for (const auto& n : g.doc["nodes"]) {
-    const json e = r2s2_extras(n);
+    const json e = node_extras(n);
     if (e.is_null() || e["role"] != "moving") continue;
     EXPECT_TRUE(e["class"] == "pedestrian" || e["class"] == "bicycle") << n["name"] << " moves with zero traffic density";
   }

@@ -70,13 +70,15 @@ struct ProceduralSceneOptions {
   bool limb_motion = true;  // swing pedestrians' legs and arms (micro-Doppler)
 };
 
-// A radar material class and the ranges its parameters are drawn from for each material of a scene.
-// Written to every material's extras.radar (scenes/README.md).
+// A radar material class (the names of scenes/materials.json) and the ranges its parameters are drawn
+// from, per material of a scene; each range brackets the table's nominal value. Written to every
+// material's extras in the simulator's schema (scenes/README.md).
 struct RadarMaterialClass {
-  std::string name;            // metal, concrete, brick, asphalt, glass, vegetation, human, wood, plastic, rubber, soil
-  Range relative_permittivity;  // real part at 77-81 GHz
+  std::string name;             // metal, concrete, brick, asphalt, glass, vegetation, human, wood, plastic, rubber, soil
+  Range relative_permittivity;  // real part at 76-81 GHz
   Range conductivity_s_per_m;   // S/m (drawn log-uniformly)
-  Range roughness_m;            // m, rms surface height
+  Range roughness;              // fraction of the reflected power scattered diffusely, [0, 1]
+  Range specular_lobe_deg;      // deg, 1-sigma spread of the specular part
 };
 const std::vector<RadarMaterialClass>& radar_material_classes();
 
