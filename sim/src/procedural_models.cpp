@@ -593,6 +593,10 @@ void opening(MeshBuilder& b, const Palette& pal, int wall, const Face& f, double
   b.face(wall, {f.at(a0, v0), f.at(a1, v0), f.at(a1, v0, r), f.at(a0, v0, r)}, f.at(am, v0 - 0.5, 0.5 * r));
   b.face(wall, {f.at(a0, v1), f.at(a1, v1), f.at(a1, v1, r), f.at(a0, v1, r)}, f.at(am, v1 + 0.5, 0.5 * r));
   b.face(pal.window_glass, {f.at(a0, v0, r), f.at(a1, v0, r), f.at(a1, v1, r), f.at(a0, v1, r)}, f.at(am, vm, r + 1.0));
+}
+
+void mullion(MeshBuilder& b, const Palette& pal, const Face& f, double a0, double a1, double v0, double v1, double r) {
+  const double am = 0.5 * (a0 + a1);
   if (a1 - a0 > 0.9) b.beam(pal.window_frame, f.at(am, v0, r - 0.03), f.at(am, v1, r - 0.03), 0.05, 0.05, f.n);
 }
 
@@ -633,7 +637,8 @@ void punched_facade(MeshBuilder& b, Rng& rng, const Palette& pal, const Building
         opening(b, pal, wall, f, a0, a1, vb, vb + door_top, p.recess + 0.3);
       } else {
         opening(b, pal, wall, f, a0, a1, v0, vb + w1, p.recess);
-        if (k > 0) {  // sill ledge, 6 cm proud of the wall
+        if (street) mullion(b, pal, f, a0, a1, v0, vb + w1, p.recess);
+        if (k > 0 && street) {  // sill ledge, 6 cm proud of the wall
           V3 s0 = f.at(a0 - 0.05, v0 - 0.06, -0.06), s1 = f.at(a1 + 0.05, v0, 0.0);
           b.box(wall, {std::min(s0.x, s1.x), std::min(s0.y, s1.y), std::min(s0.z, s1.z)},
                 {std::max(s0.x, s1.x), std::max(s0.y, s1.y), std::max(s0.z, s1.z)});
@@ -689,7 +694,7 @@ SceneMesh make_building(Rng& rng, const Palette& pal, const BuildingParams& p, c
   else
     punched_facade(b, rng, pal, p, street, true);
   for (const Face* f : {&right, &left}) {
-    if (rng.chance(0.5)) {
+    if (rng.chance(0.35)) {
       BuildingParams side = p;
       side.shop_front = false;
       side.balconies = false;

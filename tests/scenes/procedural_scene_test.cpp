@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 
 #include "glb_reader.h"
 #include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
 #include "r2s2/sim/procedural_scene.h"
 
 namespace r2s2::sim {
@@ -400,6 +402,46 @@ TEST(ProceduralScene, SceneSeedsAreDistinctAndStable) {
   EXPECT_EQ(seeds.size(), 100u);
   EXPECT_EQ(derive_scene_seed(7, "urban", 3), derive_scene_seed(7, "urban", 3));
   EXPECT_NE(derive_scene_seed(7, "urban", 3), derive_scene_seed(8, "urban", 3));
+}
+
+}  // namespace
+}  // namespace r2s2::sim
+
+namespace r2s2::sim {
+namespace {
+
+// The .glb files in scenes/ regenerate bit for bit from the options recorded in their asset extras.
+TEST(ProceduralScene, ShippedReferenceScenesAreReproducible) {
+  const std::filesystem::path dir = std::filesystem::path(R2S2_SOURCE_DIR) / "scenes";
+  int checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".glb") continue;
+    const std::vector<std::uint8_t> shipped = read_binary_file(entry.path().string());
+    const json p = test::parse_glb(shipped).doc["asset"]["extras"]["r2s2"];
+    if (p.value("format", "") != "r2s2-procedural-scene") continue;
+    ProceduralSceneOptions o;
+    o.kind = parse_scene_kind(p["kind"]);
+    o.seed = p["seed"];
+    o.duration_s = p["duration_s"];
+    const json& opt = p["options"];
+    o.key_interval_s = opt["key_interval_s"];
+    o.camera = opt["camera"];
+    o.wheel_spin = opt["wheel_spin"];
+    o.limb_motion = opt["limb_motion"];
+    auto num = [&](const char* key, std::optional<double>& field) {
+      if (!opt[key].is_null()) field = opt[key].get<double>();
+    };
+    num("traffic_density_per_km", o.traffic_density_per_km);
+    num("clutter_density", o.clutter_density);
+    num("pedestrian_density_per_100m", o.pedestrian_density_per_100m);
+    num("ego_speed_mps", o.ego_speed_mps);
+    num("radar_height_m", o.radar_height_m);
+    num("radar_pitch_deg", o.radar_pitch_deg);
+    EXPECT_TRUE(encode_glb(generate_procedural_scene(o).scene) == shipped)
+        << entry.path() << " is stale: run scripts/make-reference-scenes.sh";
+    ++checked;
+  }
+  EXPECT_GE(checked, 4);
 }
 
 }  // namespace
