@@ -532,14 +532,23 @@ void Generator::build_catalogue(Rng& rng) {
   for (int i = 0; i < 3; ++i) bush_meshes_.push_back(add_mesh(make_bush(rng, pal_, "bush_" + std::to_string(i))));
 }
 
+// Vehicle mix by class (cumulative shares); heavy vehicles keep to the kerb-side lane.
 const CatalogueEntry& Generator::pick_vehicle(Rng& rng, bool moving, bool rightmost, bool highway) {
   const double u = rng.uniform();
+  const auto& bike = motorbikes_[static_cast<std::size_t>(rng.integer(0, 1))];
   if (highway) {
-    if (rightmost && u < 0.12) return rng.pick(semis_);
-    if (rightmost && u < 0.24) return rng.pick(trucks_);
-    if (u < 0.26) return rng.pick(buses_);
-    if (u < 0.29) return motorbikes_[static_cast<std::size_t>(rng.integer(0, 1))];
-    if (u < 0.40) return rng.pick(vans_);
+    if (rightmost) {
+      if (u < 0.12) return rng.pick(semis_);
+      if (u < 0.24) return rng.pick(trucks_);
+      if (u < 0.27) return rng.pick(buses_);
+      if (u < 0.29) return bike;
+      if (u < 0.40) return rng.pick(vans_);
+      return rng.pick(cars_);
+    }
+    if (u < 0.04) return rng.pick(trucks_);
+    if (u < 0.05) return rng.pick(buses_);
+    if (u < 0.08) return bike;
+    if (u < 0.18) return rng.pick(vans_);
     return rng.pick(cars_);
   }
   if (!moving) {
@@ -548,10 +557,16 @@ const CatalogueEntry& Generator::pick_vehicle(Rng& rng, bool moving, bool rightm
     if (u < 0.18) return motorbikes_.back();
     return rng.pick(cars_);
   }
-  if (rightmost && u < 0.06) return rng.pick(buses_);
-  if (rightmost && u < 0.11) return rng.pick(trucks_);
-  if (u < 0.18) return motorbikes_[static_cast<std::size_t>(rng.integer(0, 1))];
-  if (u < 0.30) return rng.pick(vans_);
+  if (rightmost) {
+    if (u < 0.06) return rng.pick(buses_);
+    if (u < 0.11) return rng.pick(trucks_);
+    if (u < 0.16) return bike;
+    if (u < 0.28) return rng.pick(vans_);
+    return rng.pick(cars_);
+  }
+  if (u < 0.02) return rng.pick(trucks_);
+  if (u < 0.08) return bike;
+  if (u < 0.20) return rng.pick(vans_);
   return rng.pick(cars_);
 }
 
