@@ -11,7 +11,7 @@
 
 #include "r2s2/sim/scene_description.h"
 
-namespace r2s2::sim::detail {
+namespace r2s2::sim::procgen {
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -121,4 +121,4 @@ Quatd quat_multiply(const Quatd& a, const Quatd& b);
 // Heading convention: heading 0 looks along -Z, positive headings turn toward +X (to the right).
 inline Quatd heading_quat(double heading_rad) { return axis_angle({0, 1, 0}, -heading_rad); }
 
-}  // namespace r2s2::sim::detail
+}  // namespace r2s2::sim::procgen

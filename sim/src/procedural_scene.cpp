@@ -12,7 +12,7 @@
 
 namespace r2s2::sim {
 
-using namespace detail;
+using namespace procgen;
 
 std::string scene_kind_name(SceneKind kind) { return kind == SceneKind::Urban ? "urban" : "highway"; }
 
