@@ -1,0 +1,187 @@
+// Generated scenes through the simulator: a simulated urban frame is not sparse, the material classes
+// match the simulator's table, and whole datasets split by scene, shard and resume.
+// Needs the simulator (simulator.h); compiled to nothing where the sim module lacks it.
+#if __has_include("r2s2/sim/simulator.h")
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/sim/procedural_dataset.h"
+#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/sim/scene.h"
+#include "r2s2/sim/simulator.h"
+
+namespace r2s2::sim {
+namespace {
+
+std::string source_dir() { return R2S2_SOURCE_DIR; }
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("r2s2_scenes_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+// Channel-0 range-Doppler power of one simulated frame, and the thermal-noise level per cell estimated from
+// its lower decile: noise power in a cell is exponential with mean mu, whose 10th percentile is
+// mu ln(10/9). Occupied cells then make the estimate high, never low, so occupancy is not overstated.
+struct RdStats {
+  std::size_t cells = 0, occupied = 0;
+  double noise = 0;
+};
+
+RdStats simulate_occupancy(const SceneDescription& description, const std::string& path, double time_s) {
+  write_gltf_scene(description, path);
+  Scene scene = Scene::load(path);
+  RadarConfig radar = load_radar_config(source_dir() + "/configs/radars/paper-16ch.json");
+  FrameSimulator sim(scene, radar, SimOptions{}, 5);
+  FrameResult frame = sim.simulate(1, time_s, 2);
+  RangeDopplerProcessor proc(radar);
+  RangeDopplerCube rd = proc.process(frame.adc);
+  const int R = proc.range_bins(), D = proc.doppler_bins();
+  std::vector<double> power;
+  for (int r = 1; r < R; ++r)  // bin 0 holds the ADC's DC
+    for (int d = 0; d < D; ++d) power.push_back(std::norm(rd(0, r, d)));
+  std::vector<double> sorted = power;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 10), sorted.end());
+  RdStats s;
+  s.noise = sorted[sorted.size() / 10] / std::log(10.0 / 9.0);
+  // 10 dB over the mean noise: pure noise exceeds it with probability exp(-10) = 4.5e-5 per cell.
+  constexpr double kOccupiedOverNoise = 10.0;
+  s.cells = power.size();
+  for (double p : power) s.occupied += p > kOccupiedOverNoise * s.noise;
+  return s;
+}
+
+TEST(SimulatedScene, UrbanFrameIsNotSparse) {
+  const auto dir = temp_dir("dense");
+  ProceduralSceneOptions o;
+  o.kind = SceneKind::Urban;
+  o.seed = 2;
+  o.duration_s = 2.0;
+  o.ego_speed_mps = 8.0;
+  RdStats urban = simulate_occupancy(generate_procedural_scene(o).scene, (dir / "urban.glb").string(), 0.5);
+  // The sparse reference: the same radar facing one metal plate.
+  SceneDescription plate;
+  plate.materials.push_back({"plate", {0.7, 0.7, 0.7, 1}, 1, 0.3, false, R"({"radar_material":"metal"})"});
+  ScenePrimitive p;
+  p.positions = {-0.5f, 0.0f, -20.0f, 0.5f, 0.0f, -20.0f, 0.5f, 1.0f, -20.0f, -0.5f, 1.0f, -20.0f};
+  p.indices = {0, 1, 2, 0, 2, 3};
+  p.material = 0;
+  plate.meshes.push_back({"plate", {p}});
+  SceneNode pn, rn;
+  pn.name = "plate";
+  pn.mesh = 0;
+  rn.name = "radar";
+  rn.translation = {0, 0.5, 0};
+  plate.nodes = {pn, rn};
+  plate.root_nodes = {0, 1};
+  RdStats sparse = simulate_occupancy(plate, (dir / "plate.glb").string(), 0.5);
+  const double fraction = static_cast<double>(urban.occupied) / static_cast<double>(urban.cells);
+  std::cout << "urban frame: " << urban.occupied << " of " << urban.cells << " range-Doppler cells occupied ("
+            << 100 * fraction << " %); single plate: " << sparse.occupied << "\n";
+  // Real streets fill a large part of the range-Doppler map (the paper's argument against sparsity
+  // priors): ask for a tenth of all cells, and ten times the cells of a single strong reflector.
+  constexpr double kMinOccupiedFraction = 0.10;
+  constexpr double kMinRatioToSingleTarget = 10.0;
+  EXPECT_GT(fraction, kMinOccupiedFraction);
+  EXPECT_GT(static_cast<double>(urban.occupied), kMinRatioToSingleTarget * static_cast<double>(std::max<std::size_t>(sparse.occupied, 1)));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SimulatedScene, MaterialClassesAreTheSimulatorsTable) {
+  MaterialTable table = default_material_table();
+  for (const auto& c : radar_material_classes()) {
+    const RadarMaterial* m = table.find(c.name);
+    ASSERT_NE(m, nullptr) << c.name << " is not in scenes/materials.json";
+    // The drawn ranges bracket the table's nominal values.
+    EXPECT_GE(m->relative_permittivity, c.relative_permittivity.min) << c.name;
+    EXPECT_LE(m->relative_permittivity, c.relative_permittivity.max) << c.name;
+    EXPECT_GE(m->conductivity_s_per_m, c.conductivity_s_per_m.min) << c.name;
+    EXPECT_LE(m->conductivity_s_per_m, c.conductivity_s_per_m.max) << c.name;
+    EXPECT_GE(m->roughness, c.roughness.min) << c.name;
+    EXPECT_LE(m->roughness, c.roughness.max) << c.name;
+    EXPECT_GE(m->specular_lobe_deg, c.specular_lobe_deg.min) << c.name;
+    EXPECT_LE(m->specular_lobe_deg, c.specular_lobe_deg.max) << c.name;
+  }
+  // And a generated scene loads with every material resolved from its extras.
+  const auto dir = temp_dir("materials");
+  ProceduralSceneOptions o;
+  o.duration_s = 1.0;
+  ProceduralScene s = generate_procedural_scene(o);
+  write_gltf_scene(s.scene, (dir / "u.glb").string());
+  Scene scene = Scene::load((dir / "u.glb").string());
+  ASSERT_GE(scene.materials().size(), s.scene.materials.size());
+  for (std::size_t i = 0; i < s.scene.materials.size(); ++i) {
+    const auto extras = nlohmann::json::parse(s.scene.materials[i].extras_json);
+    EXPECT_DOUBLE_EQ(scene.materials()[i].relative_permittivity, extras["relative_permittivity"].get<double>());
+    EXPECT_DOUBLE_EQ(scene.materials()[i].roughness, extras["roughness"].get<double>());
+  }
+  std::filesystem::remove_all(dir);
+}
+
+ProceduralDatasetJob small_job(const std::string& out, int shard_index, int shard_count) {
+  ProceduralDatasetJob job;
+  job.scenes = 3;
+  job.frames_per_scene = 2;
+  job.radar = load_radar_config(source_dir() + "/configs/radars/paper-16ch.json");
+  job.options.trace.ray_spacing_deg = 2.0;  // coarse rays keep the test quick
+  job.options.trace.max_bounces = 1;
+  job.out_dir = out;
+  job.seed = 9;
+  job.validation_fraction = 0.34;
+  job.shard_index = shard_index;
+  job.shard_count = shard_count;
+  job.threads = 2;
+  return job;
+}
+
+TEST(SimulatedScene, DatasetSplitsBySceneShardsAndResumes) {
+  const auto dir = temp_dir("dataset");
+  const std::string whole = (dir / "whole").string(), sharded = (dir / "sharded").string();
+  ProceduralDatasetSummary s = build_procedural_dataset(small_job(whole, 0, 1));
+  EXPECT_EQ(s.frames_written, 6);
+  EXPECT_EQ(s.scenes_written, 3);
+  ASSERT_EQ(s.validation_scenes.size(), 1u);
+  DatasetManifest m = load_dataset_manifest(whole);
+  ASSERT_EQ(m.frames.size(), 6u);
+  std::map<std::string, std::set<Split>> splits;
+  for (const auto& f : m.frames) splits[f.group].insert(f.split);
+  EXPECT_EQ(splits.size(), 3u);
+  int val_groups = 0;
+  for (const auto& [g, set] : splits) {
+    EXPECT_EQ(set.size(), 1u) << g << " has frames in two splits";
+    val_groups += set.count(Split::Validation) ? 1 : 0;
+  }
+  EXPECT_EQ(val_groups, 1);
+  const auto index = nlohmann::json::parse(read_text_file(whole + "/scenes/index.json"));
+  ASSERT_EQ(index["scenes"].size(), 3u);
+  EXPECT_EQ(index["scenes"][0]["kind"], "urban");
+  EXPECT_EQ(index["scenes"][1]["kind"], "highway");
+  // Rerun: nothing to do.
+  ProceduralDatasetSummary again = build_procedural_dataset(small_job(whole, 0, 1));
+  EXPECT_EQ(again.frames_written, 0);
+  EXPECT_EQ(again.frames_skipped, 6);
+  EXPECT_EQ(again.scenes_reused, 3);
+  // Two shards give the same frames, bit for bit.
+  build_procedural_dataset(small_job(sharded, 0, 2));
+  build_procedural_dataset(small_job(sharded, 1, 2));
+  DatasetManifest ms = load_dataset_manifest(sharded);
+  ASSERT_EQ(ms.frames.size(), 6u);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(read_binary_file(dataset_frame_path(whole, i)), read_binary_file(dataset_frame_path(sharded, i))) << i;
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace r2s2::sim
+#endif
