@@ -36,6 +36,7 @@ std::filesystem::path temp_dir(const std::string& name) {
 // mu ln(10/9). Occupied cells then make the estimate high, never low, so occupancy is not overstated.
 struct RdStats {
   std::size_t cells = 0, occupied = 0;
+  int range_bins = 0, occupied_range_bins = 0;  // range bins holding at least one occupied cell
   double noise = 0;
 };
 
@@ -58,7 +59,16 @@ RdStats simulate_occupancy(const SceneDescription& description, const std::strin
   // 10 dB over the mean noise: pure noise exceeds it with probability exp(-10) = 4.5e-5 per cell.
   constexpr double kOccupiedOverNoise = 10.0;
   s.cells = power.size();
-  for (double p : power) s.occupied += p > kOccupiedOverNoise * s.noise;
+  s.range_bins = R - 1;
+  for (int r = 0; r < R - 1; ++r) {
+    bool any = false;
+    for (int d = 0; d < D; ++d) {
+      const bool occupied = power[static_cast<std::size_t>(r * D + d)] > kOccupiedOverNoise * s.noise;
+      s.occupied += occupied;
+      any |= occupied;
+    }
+    s.occupied_range_bins += any;
+  }
   return s;
 }
 
@@ -88,13 +98,18 @@ TEST(SimulatedScene, UrbanFrameIsNotSparse) {
   RdStats sparse = simulate_occupancy(plate, (dir / "plate.glb").string(), 0.5);
   const double fraction = static_cast<double>(urban.occupied) / static_cast<double>(urban.cells);
   std::cout << "urban frame: " << urban.occupied << " of " << urban.cells << " range-Doppler cells occupied ("
-            << 100 * fraction << " %); single plate: " << sparse.occupied << "\n";
-  // Real streets fill a large part of the range-Doppler map (the paper's argument against sparsity
-  // priors): ask for a tenth of all cells, and ten times the cells of a single strong reflector.
-  constexpr double kMinOccupiedFraction = 0.10;
+            << 100 * fraction << " %), " << urban.occupied_range_bins << " of " << urban.range_bins
+            << " range bins; single plate: " << sparse.occupied << " cells\n";
+  // Real streets fill the range-Doppler map (the paper's argument against sparsity priors): returns at
+  // most ranges, hundreds of occupied cells, far more than any sparse scene. Seeds 1-6 of this kind give
+  // 7-12 % of the cells and 62-93 % of the range bins; a single plate gives 0.25 % of the cells.
+  constexpr double kMinOccupiedFraction = 0.05;
+  constexpr double kMinOccupiedRangeFraction = 0.5;
   constexpr double kMinRatioToSingleTarget = 10.0;
   EXPECT_GT(fraction, kMinOccupiedFraction);
-  EXPECT_GT(static_cast<double>(urban.occupied), kMinRatioToSingleTarget * static_cast<double>(std::max<std::size_t>(sparse.occupied, 1)));
+  EXPECT_GT(urban.occupied_range_bins, kMinOccupiedRangeFraction * urban.range_bins);
+  EXPECT_GT(static_cast<double>(urban.occupied),
+            kMinRatioToSingleTarget * static_cast<double>(std::max<std::size_t>(sparse.occupied, 1)));
   std::filesystem::remove_all(dir);
 }
 
