@@ -22,11 +22,6 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
-# Node.js and npm run the glTF validator of the scene tests; a machine that has them (from any source)
-# keeps its own.
-command -v node >/dev/null 2>&1 || missing+=(nodejs)
-command -v npm >/dev/null 2>&1 || missing+=(npm)
-
 if [ "${#missing[@]}" -eq 0 ]; then
   echo "install-deps: all packages present"
 else
@@ -38,4 +33,5 @@ else
   echo "install-deps: installed ${missing[*]}"
 fi
 
+# The scene tests' glTF validator, from the npm registry into tools/gltf-validate/node_modules.
 bash "$(dirname "$0")/install-node-tools.sh"
