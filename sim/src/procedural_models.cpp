@@ -527,13 +527,13 @@ SceneMesh make_bus_shelter(const Palette& pal) {
   return b.finish("bus_shelter");
 }
 
-SceneMesh make_bike_rack(const Palette& pal, int hoops) {
+SceneMesh make_bike_rack(const Palette& pal, int hoops, double pitch) {
   MeshBuilder b;
   for (int i = 0; i < hoops; ++i) {
-    const double x = 0.8 * i;
-    b.beam(pal.galvanised, {x, 0, -0.35}, {x, 0.78, -0.35}, 0.05, 0.05, {0, 0, 1});
-    b.beam(pal.galvanised, {x, 0, 0.35}, {x, 0.78, 0.35}, 0.05, 0.05, {0, 0, 1});
-    b.beam(pal.galvanised, {x, 0.8, -0.38}, {x, 0.8, 0.38}, 0.05, 0.05);
+    const double x = pitch * i;
+    b.beam(pal.galvanised, {x - 0.35, 0, 0}, {x - 0.35, 0.78, 0}, 0.05, 0.05, {0, 0, 1});
+    b.beam(pal.galvanised, {x + 0.35, 0, 0}, {x + 0.35, 0.78, 0}, 0.05, 0.05, {0, 0, 1});
+    b.beam(pal.galvanised, {x - 0.38, 0.8, 0}, {x + 0.38, 0.8, 0}, 0.05, 0.05);
   }
   return b.finish("bike_rack");
 }

@@ -59,7 +59,7 @@ SceneMesh make_bin(const Palette& pal);
 SceneMesh make_hydrant(const Palette& pal);
 SceneMesh make_bench(const Palette& pal);
 SceneMesh make_bus_shelter(const Palette& pal);       // open side toward +Z... the street; 3 m x 1.5 m
-SceneMesh make_bike_rack(const Palette& pal, int hoops);  // hoops spaced 0.8 m along X
+SceneMesh make_bike_rack(const Palette& pal, int hoops, double pitch);  // hoops in a row along X, `pitch` apart
 SceneMesh make_guardrail_post(const Palette& pal);
 SceneMesh make_delineator(const Palette& pal);
 

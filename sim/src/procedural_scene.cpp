@@ -68,7 +68,8 @@ using nlohmann::json;
 
 using MaterialClass = RadarMaterialClass;
 
-constexpr double kEgoLength = 4.8;  // m, the ego car's slot in its lane
+constexpr double kEgoLength = 4.8;      // m, the ego car's slot in its lane
+constexpr double kBikeRackPitch = 1.9;  // m, hoop spacing: one bicycle length and a little
 
 const MaterialClass& material_class(const std::string& name) {
   for (const auto& c : radar_material_classes())
@@ -257,7 +258,7 @@ class Generator {
   void build_highway();
   void place_ego();
   void building_row(Rng& rng, V3 start, V3 along, double length, bool downtown);
-  void sidewalk_furniture(Rng& rng, int side, double s0, double s1);
+  void sidewalk_furniture(Rng& rng, int side, double s0, double s1, bool tree_pits);
 
   ProceduralSceneOptions opt_;
   SceneRanges R_;
@@ -722,7 +723,7 @@ void Generator::building_row(Rng& rng, V3 start, V3 along, double length, bool d
   }
 }
 
-void Generator::sidewalk_furniture(Rng& rng, int side, double s0, double s1) {
+void Generator::sidewalk_furniture(Rng& rng, int side, double s0, double s1, bool tree_pits) {
   // side: +1 right of the road (x > 0 at s = 0), -1 left. Furniture faces the road.
   const double kerb = side > 0 ? draws_["urban"]["kerb_right"].get<double>() : draws_["urban"]["kerb_left"].get<double>();
   const double walk = draws_["urban"]["sidewalk_width"].get<double>();
@@ -736,7 +737,7 @@ void Generator::sidewalk_furniture(Rng& rng, int side, double s0, double s1) {
     add_static("street_lamp", mesh, at(s, 0.5), side > 0 ? 0.0 : kPi);
   }
   // Trees in pits at the kerb when the sidewalk is wide enough.
-  if (walk >= 3.0 && rng.chance(0.7)) {
+  if (tree_pits) {
     const double pitch = rng.uniform(8, 16) / clutter;
     for (double s = s0 + rng.uniform(3, pitch); s < s1 - 3; s += pitch * rng.uniform(0.8, 1.2)) {
       const double sc = rng.uniform(0.8, 1.2);
@@ -767,15 +768,14 @@ void Generator::sidewalk_furniture(Rng& rng, int side, double s0, double s1) {
     } else {
       // Bike rack with a few parked bicycles.
       const int hoops = rng.integer(2, 5);
-      const int rack = cached_mesh("rack" + std::to_string(hoops), [&] { return make_bike_rack(pal_, hoops); });
-      // Hoops run along the road (+s), bicycles stand across it.
-      add_static("bike_rack", rack, at(s, walk - 1.2), -kPi / 2);
+      const int rack = cached_mesh("rack" + std::to_string(hoops), [&] { return make_bike_rack(pal_, hoops, kBikeRackPitch); });
+      // A rail of hoops along the road by the buildings, bicycles parked beside it, out of the walkers' way.
+      add_static("bike_rack", rack, at(s, walk - 0.7), -kPi / 2);
       for (int k = 0; k < hoops; ++k) {
         if (!rng.chance(0.7)) continue;
         const CatalogueEntry& b = rng.pick(bicycles_);
-        LanePath p{&road_, side * (kerb + walk - 1.2), 1, s + 0.8 * k, 0.0, y};
-        const int node = place_vehicle(b, p, "parked", -1);
-        scene_.nodes[static_cast<std::size_t>(node)].rotation = heading_quat(kPi / 2);
+        LanePath p{&road_, side * (kerb + walk - 0.3), rng.chance(0.5) ? 1 : -1, s + kBikeRackPitch * k, 0.0, y};
+        place_vehicle(b, p, "parked", -1);
       }
     }
   }
@@ -803,6 +803,9 @@ void Generator::build_urban() {
   u["kerb_right"] = kerb_r, u["kerb_left"] = kerb_l, u["setback_right"] = setback_r, u["setback_left"] = setback_l;
   const bool downtown = r.chance(0.5);
   u["downtown"] = downtown;
+  // Trees in pits at the kerb need a wide sidewalk.
+  const bool trees_right = walk >= 3.5 && r.chance(0.7), trees_left = walk >= 3.5 && r.chance(0.7);
+  u["kerb_trees_right"] = trees_right, u["kerb_trees_left"] = trees_left;
   draws_["urban"] = u;
 
   // Lanes: index 0.. from the centre outward on the right (ego direction), then the left.
@@ -901,7 +904,7 @@ void Generator::build_urban() {
         building_row(r, road_.point(a, line, kerb_height_), {0, 0, -1}, c - a, downtown);
       else
         building_row(r, road_.point(c, -line, kerb_height_), {0, 0, 1}, c - a, downtown);
-      sidewalk_furniture(r, side, a, c);
+      sidewalk_furniture(r, side, a, c, side > 0 ? trees_right : trees_left);
     }
     if (raised_median) {
       const double pitch = r.uniform(10, 20) / draws_["clutter_density"].get<double>();
@@ -1078,9 +1081,13 @@ void Generator::build_urban() {
         const double travel = v * T_;
         if (c - a < travel + 4) continue;
         const double s_start = dir > 0 ? ped.uniform(a + 1, c - 1 - travel) : ped.uniform(a + 1 + travel, c - 1);
-        const double lat_in = 0.6 + (dir > 0 ? 0.25 : 0.65) * (walk - 1.0) + ped.uniform(-0.2, 0.2);
-        LanePath p{&road_, side * (k + 0.15 + lat_in), dir * side, s_start, v, kerb_height_};
-        p.dir = dir;
+        // The walkers' corridor (offsets from the kerb line) stays clear of the kerb-side poles and trees
+        // and of the benches, bins and racks by the buildings: one file per direction.
+        const bool trees = side > 0 ? trees_right : trees_left;
+        const double c0 = trees ? 1.6 : 0.9, c1 = std::max(c0 + 0.3, walk - 0.95);
+        const double file = c1 - c0 < 0.6 ? 0.5 : (dir > 0 ? 0.25 : 0.75);
+        const double off = c0 + (c1 - c0) * (file + ped.uniform(-0.1, 0.1));
+        LanePath p{&road_, side * (k + off), dir, s_start, v, kerb_height_};
         const double h = ped.chance(0.1) ? ped.uniform(1.1, 1.45) : ped.uniform(1.55, 1.95);
         place_person(p, h, v > 0 ? "moving" : "static");
       }
