@@ -28,7 +28,7 @@ find_package(OpenEXR 3 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 find_package(embree 3 CONFIG)
 find_package(TinyGLTF CONFIG)
-find_package(Torch CONFIG QUIET)
+find_package(Torch CONFIG REQUIRED)
 
 add_subdirectory(core)
 foreach(module sim train)

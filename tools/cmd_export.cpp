@@ -1,0 +1,27 @@
+// `r2s2 export-weights`: a checkpoint's model weights as a torch.load-able {name: tensor} dict.
+#ifdef R2S2_HAVE_TRAIN
+#include <iostream>
+
+#include "command.h"
+#include "r2s2/train/checkpoint.h"
+
+namespace r2s2::tools {
+namespace {
+
+void add_export(CLI::App& app) {
+  auto* cmd = app.add_subcommand("export-weights", "Write a checkpoint's weights for PyTorch (torch.load)");
+  auto model = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  cmd->add_option("--model", *model, "Checkpoint")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", *out, "Output file (.pt)")->required();
+  cmd->callback([model, out] {
+    train::export_weights(*model, *out);
+    const train::CheckpointInfo info = train::read_checkpoint_info(*model);
+    std::cout << *out << ": " << info.parameters << " parameters; load in Python with torch.load (docs/training.md)\n";
+  });
+}
+
+RegisterCommand reg("export-weights", add_export);
+
+}  // namespace
+}  // namespace r2s2::tools
+#endif

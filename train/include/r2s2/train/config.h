@@ -1,0 +1,99 @@
+#pragma once
+// The training configuration: one JSON document (TRAIN.json) that fixes everything a run depends on. Every
+// key is optional and defaults to the values below (the paper's where it gives them); unknown keys are
+// errors. The fully resolved config is saved as RUN/config.json and inside every checkpoint.
+// Prose and the full key list: docs/training.md.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace r2s2::train {
+
+enum class TaskKind {
+  SuperResolution,  // "superres": the central input_count channels in, the outer ones predicted
+  Sparse,           // "sparse": input_count channels spread uniformly in, the rest predicted
+  Missing,          // "missing": all channels in, a random 1..max_missing of them zeroed and predicted
+  Explicit          // "explicit": input_channels in, label_channels (default: the rest) predicted
+};
+std::string task_name(TaskKind kind);       // "superres", "sparse", "missing", "explicit"
+TaskKind parse_task(const std::string& name);  // throws r2s2::Error on anything else
+
+struct TaskConfig {
+  TaskKind kind = TaskKind::SuperResolution;  // which partition of the ULA; default superres
+  int input_count = 4;            // superres/sparse: number of input channels K; default 4 (paper: 4 of 16)
+  int sparse_step = 0;            // sparse: channel step between inputs; 0 = floor((N - 1) / (K - 1))
+  int max_missing = 8;            // missing: at most this many channels are zeroed (at least 1); default 8
+  std::vector<int> input_channels;  // explicit: ULA positions (0 = leftmost) fed to the model
+  std::vector<int> label_channels;  // explicit: ULA positions predicted; empty = all the others
+};
+
+struct ModelConfig {
+  int width = 26;            // conv channels at the top U-Net level (doubling per level); default 26 (~1.4M params)
+  int depth = 3;             // number of 2x2 average-pooling steps (levels - 1); default 3
+  int embed_dim = 16;        // features per antenna-channel token (position embedding, attention); default 16
+  int heads = 2;             // attention heads; must divide embed_dim; default 2
+  double leaky_slope = 0.2;  // negative slope of the leaky ReLUs; default 0.2
+};
+
+// Weights of the six terms of paper eq. 4-13 (0 switches a term off) and their shared parameters.
+struct LossConfig {
+  double rd_rec = 1.0;       // range-Doppler L2 reconstruction (eq. 5); default 1
+  double rd_energy = 1.0;    // range-Doppler smooth-L1 on magnitudes (eq. 6-7); default 1
+  double rd_tv = 0.1;        // range-Doppler total variation of predicted magnitudes (eq. 8-9); default 0.1
+  double bf_rec = 1.0;       // beamformer L2 reconstruction, global (eq. 10); default 1
+  double bf_energy = 1.0;    // beamformer smooth-L1 per azimuth bin (eq. 11); default 1
+  double bf_tv = 0.1;        // beamformer total variation over range and azimuth (eq. 12-13); default 0.1
+  double energy_beta = 0.5;  // smooth-L1 threshold on normalised magnitudes; default 0.5 (paper)
+  int beam_nfft = 0;         // FFT length over channels for the beamformer terms; 0 = channel count
+};
+
+struct OptimizerConfig {
+  double lr_start = 3.141e-4;  // cosine decay start (paper); per step
+  double lr_end = 3.141e-7;    // cosine decay end (paper), reached at the last step of the last epoch
+  double beta1 = 0.9;          // Adam (paper)
+  double beta2 = 0.999;        // Adam (paper)
+  double eps = 1e-8;           // Adam denominator guard (PyTorch default)
+  double weight_decay = 0.0;   // L2 penalty added to gradients (Adam, not AdamW); default 0
+};
+
+enum class NormalizationMode {
+  InputRms,  // "input_rms": each frame divided by the RMS of its non-zero input channels (default)
+  Fixed      // "fixed": every frame divided by one constant (normalization_scale, or estimated on train)
+};
+
+struct DataConfig {
+  std::string range_window = "hann";    // range-FFT window (core window names); default hann
+  std::string doppler_window = "hann";  // Doppler-FFT window; default hann
+  bool remove_dc = false;               // subtract each chirp's mean before the range FFT; default off
+  bool remove_static_clutter = false;   // subtract the mean over chirps per range bin; default off
+  bool compensate_tdm = true;           // undo the TDM Doppler phase between transmitters; default on
+  NormalizationMode normalization = NormalizationMode::InputRms;
+  double normalization_scale = 0.0;     // fixed mode: divisor of RD values; 0 = estimate on training frames
+  int max_train_frames = 0;             // use at most this many training frames (seeded subset); 0 = all
+  int max_val_frames = 0;               // validate on at most this many frames (first by index); 0 = all
+  int loader_threads = 2;               // frame-reading and RD-processing threads; default 2
+  int prefetch_batches = 4;             // batches prepared ahead (bounds loader memory); default 4
+};
+
+struct TrainConfig {
+  std::uint64_t seed = 1;     // seeds weights, data order and missing-channel masks; default 1
+  int epochs = 30;            // paper: about 30 to convergence
+  int batch_size = 16;        // global batch (split across ranks when data-parallel); paper 16
+  int threads = 0;            // LibTorch intra-op threads; 0 = all cores (the CLI's --threads overrides)
+  bool freeze_encoder = false;  // fine-tuning: keep the input embedding, attention and encoder fixed
+  int log_every_steps = 10;   // steps between metrics-log lines; default 10
+  TaskConfig task;
+  ModelConfig model;
+  LossConfig loss;
+  OptimizerConfig optimizer;
+  DataConfig data;
+
+  void validate() const;  // throws r2s2::Error naming the key
+};
+
+// Strict parsing: wrong types, out-of-range values and unknown keys throw r2s2::Error naming source and key.
+TrainConfig train_config_from_json(const std::string& json_text, const std::string& source);
+TrainConfig load_train_config(const std::string& path);
+std::string train_config_to_json(const TrainConfig& config);  // every key, resolved
+
+}  // namespace r2s2::train

@@ -1,0 +1,125 @@
+#pragma once
+// Training data: frames of an r2s2 dataset turned into normalised ULA range-Doppler samples on the fly, with
+// the same core processing as `r2s2 process`, and a multithreaded prefetching batch loader whose memory is
+// bounded by prefetch_batches whatever the dataset size.
+//
+// Normalisation (identical for simulated and real data; stored in every checkpoint):
+//   input_rms: each frame's ULA range-Doppler cube is divided by s = sqrt(mean |x|^2) taken over the cells of
+//              the channels the model is given (the known channels that are not identically zero); the
+//              model works on x / s and its predictions are multiplied by s. A frame with no energy uses s = 1.
+//   fixed:     every frame is divided by one constant s (normalization_scale, or the RMS of the input
+//              channels over the first training frames when 0).
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "r2s2/core/array.h"
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/radar_config.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/train/config.h"
+#include "r2s2/train/partition.h"
+
+namespace r2s2::train {
+
+// The range-Doppler options a DataConfig stands for (threads = 1: the loader parallelises over frames).
+RangeDopplerOptions range_doppler_options(const DataConfig& data);
+
+// (ULA position, range, Doppler): the ULA channels of a full virtual-array RD cube, in ULA order.
+RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const UniformLine& ula);
+
+struct NormalizationSpec {
+  NormalizationMode mode = NormalizationMode::InputRms;
+  double scale = 1.0;  // fixed mode: the divisor
+};
+// The divisor s for one ULA cube given which positions hold measured data.
+double normalization_divisor(const RangeDopplerCube& ula_rd, const std::vector<bool>& known,
+                             const NormalizationSpec& spec);
+
+// A batch as plain float buffers (the trainer wraps them as tensors without copying).
+struct Batch {
+  int size = 0, channels = 0, range_bins = 0, doppler_bins = 0;
+  std::vector<float> data;    // (size, channels, 2, range, Doppler): normalised full ULA cube, real then imaginary
+  std::vector<float> known;   // (size, channels): 1 = measured input, 0 = to predict (or outside the array)
+  std::vector<double> scale;  // (size): normalisation divisor of each sample
+  std::vector<int> frames;    // (size): dataset frame index of each sample
+};
+
+// Writes one normalised sample into slot `slot` of a batch whose buffers are already sized.
+void fill_batch_slot(Batch& batch, int slot, const RangeDopplerCube& ula_rd, const std::vector<bool>& known,
+                     double divisor, int frame_index);
+
+// One dataset opened for training or evaluation: reads frames and makes normalised ULA samples.
+class FrameSource {
+ public:
+  FrameSource(std::string dataset_dir, const DataConfig& data, Partition partition, NormalizationSpec norm);
+
+  const std::string& dataset_dir() const { return dir_; }
+  const DatasetManifest& manifest() const { return manifest_; }
+  const UniformLine& ula() const { return ula_; }
+  const Partition& partition() const { return partition_; }
+  const NormalizationSpec& normalization() const { return norm_; }
+  void set_normalization(const NormalizationSpec& norm) { norm_ = norm; }
+  int range_bins() const;
+  int doppler_bins() const;
+
+  // ULA range-Doppler cube of one frame in physical units.
+  RangeDopplerCube ula_range_doppler(int frame_index) const;
+  RangeDopplerCube ula_range_doppler(const AdcCube& adc) const;
+  // The fixed-mode divisor: RMS of the input channels over up to max_frames frames.
+  double estimate_fixed_scale(const std::vector<int>& frames, int max_frames = 64) const;
+
+ private:
+  std::string dir_;
+  DatasetManifest manifest_;
+  UniformLine ula_;
+  Partition partition_;
+  NormalizationSpec norm_;
+  std::unique_ptr<RangeDopplerProcessor> processor_;
+};
+
+struct LoadItem {
+  int frame = 0;               // dataset frame index
+  std::uint64_t mask_seed = 0; // seeds the missing-channel mask (ignored by fixed partitions)
+  int fixed_missing = 0;       // > 0: zero exactly this many channels (missing task evaluation)
+};
+
+// Prepares batches in order on worker threads. At most `prefetch` batches exist at once (being built or
+// waiting), so memory is prefetch * batch bytes. Worker exceptions are rethrown by next().
+class BatchLoader {
+ public:
+  BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads, int prefetch);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  // The next batch in order; false after the last one.
+  bool next(Batch& out);
+  std::size_t batch_count() const { return batches_.size(); }
+  // Largest number of batches that were alive at once (for tests of the memory bound).
+  std::size_t peak_alive() const { return peak_alive_; }
+
+ private:
+  void worker();
+  Batch build(std::size_t index) const;
+
+  const FrameSource& source_;
+  std::vector<std::vector<LoadItem>> batches_;
+  std::size_t prefetch_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<std::size_t, Batch> ready_;
+  std::size_t next_claim_ = 0, next_out_ = 0, alive_ = 0, peak_alive_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace r2s2::train

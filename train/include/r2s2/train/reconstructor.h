@@ -1,0 +1,46 @@
+#pragma once
+// A trained model for inference: loads a checkpoint and completes ULA range-Doppler cubes. Used by
+// `r2s2 eval`, `r2s2 infer`, and the resolution / transfer studies. No LibTorch types here.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "r2s2/core/array.h"
+#include "r2s2/core/radar_config.h"
+#include "r2s2/train/checkpoint.h"
+
+namespace r2s2::train {
+
+class Reconstructor {
+ public:
+  // threads: LibTorch intra-op threads (0 = all cores). Throws r2s2::Error on a bad checkpoint.
+  explicit Reconstructor(const std::string& checkpoint_path, int threads = 0);
+  ~Reconstructor();
+  Reconstructor(const Reconstructor&) = delete;
+  Reconstructor& operator=(const Reconstructor&) = delete;
+
+  const CheckpointInfo& info() const;
+  const Partition& partition() const;
+  const RadarConfig& radar() const;  // the training radar
+  int ula_channels() const;
+  // The partition's measured positions (missing task: all, i.e. nothing to fill unless the caller says so).
+  std::vector<bool> default_known() const;
+
+  // ULA range-Doppler cube (N, R, D) of an ADC frame, processed exactly as in training.
+  RangeDopplerCube ula_range_doppler(const AdcCube& adc) const;
+  RangeDopplerCube ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const;
+
+  // Completes the array: known channels are returned unchanged, the others (within the partition's array)
+  // are the model's prediction, in the input's physical units. For fixed partitions `known` must be the
+  // partition's inputs; for the missing task any mask with at least one known channel.
+  RangeDopplerCube reconstruct(const RangeDopplerCube& ula_rd, const std::vector<bool>& known) const;
+  // Several frames at once (one forward pass); all cubes must share a shape.
+  std::vector<RangeDopplerCube> reconstruct(const std::vector<RangeDopplerCube>& ula_rd,
+                                            const std::vector<std::vector<bool>>& known) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace r2s2::train

@@ -1,0 +1,200 @@
+#include "checkpoint_io.h"
+
+#include <torch/csrc/jit/serialization/pickle.h>
+
+#include <cmath>
+#include <limits>
+
+#include "json_strict.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+
+namespace r2s2::train::detail {
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr int kCheckpointVersion = 1;
+constexpr int kStepColumns = 7;  // total + six terms
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+double number_from(const json& v) {
+  return v.is_null() ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
+}
+
+std::string meta_to_json(const CheckpointInfo& info) {
+  json j;
+  j["radar"] = json::parse(radar_config_to_json(info.radar));
+  j["ula_channels"] = info.ula_channels;
+  j["normalization"] = {{"mode", info.normalization.mode == NormalizationMode::Fixed ? "fixed" : "input_rms"},
+                        {"scale", info.normalization.scale}};
+  j["epoch"] = info.epoch;
+  j["global_step"] = info.global_step;
+  j["best_val_loss"] = number_or_null(info.best_val_loss);
+  j["best_epoch"] = info.best_epoch;
+  j["parameters"] = info.parameters;
+  j["partition"] = info.partition.describe();
+  json epochs = json::array();
+  for (const auto& e : info.epochs) {
+    json terms = json::array();
+    for (double t : e.val_terms) terms.push_back(number_or_null(t));
+    epochs.push_back({{"epoch", e.epoch}, {"train_loss", number_or_null(e.train_loss)},
+                      {"val_loss", number_or_null(e.val_loss)}, {"lr", e.lr}, {"seconds", e.seconds},
+                      {"val_terms", terms}});
+  }
+  j["epochs"] = epochs;
+  return j.dump();
+}
+
+void meta_from_json(const std::string& text, const std::string& source, CheckpointInfo& info) {
+  try {
+    json j = json::parse(text);
+    info.radar = radar_config_from_json(j.at("radar").dump(), source + " (radar)");
+    info.ula_channels = j.at("ula_channels").get<int>();
+    const std::string mode = j.at("normalization").at("mode").get<std::string>();
+    info.normalization.mode = mode == "fixed" ? NormalizationMode::Fixed : NormalizationMode::InputRms;
+    info.normalization.scale = j.at("normalization").at("scale").get<double>();
+    info.epoch = j.at("epoch").get<int>();
+    info.global_step = j.at("global_step").get<std::int64_t>();
+    info.best_val_loss = number_from(j.at("best_val_loss"));
+    info.best_epoch = j.at("best_epoch").get<int>();
+    info.parameters = j.at("parameters").get<std::int64_t>();
+    info.epochs.clear();
+    for (const auto& e : j.at("epochs")) {
+      EpochRecord r;
+      r.epoch = e.at("epoch").get<int>();
+      r.train_loss = number_from(e.at("train_loss"));
+      r.val_loss = number_from(e.at("val_loss"));
+      r.lr = e.at("lr").get<double>();
+      r.seconds = e.at("seconds").get<double>();
+      for (const auto& t : e.at("val_terms")) r.val_terms.push_back(number_from(t));
+      info.epochs.push_back(r);
+    }
+  } catch (const json::exception& e) {
+    throw Error(source + ": malformed checkpoint metadata (" + e.what() + ")");
+  }
+}
+
+c10::Dict<std::string, at::Tensor> to_dict(const std::map<std::string, torch::Tensor>& m) {
+  c10::Dict<std::string, at::Tensor> d;
+  for (const auto& [k, v] : m) d.insert(k, v.detach().contiguous());
+  return d;
+}
+
+std::map<std::string, torch::Tensor> from_dict(const c10::IValue& v, const std::string& source, const char* key) {
+  if (!v.isGenericDict()) throw Error(source + ": checkpoint entry '" + key + "' is not a dict of tensors");
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& item : v.toGenericDict()) {
+    if (!item.key().isString() || !item.value().isTensor())
+      throw Error(source + ": checkpoint entry '" + key + "' holds something other than named tensors");
+    out[item.key().toStringRef()] = item.value().toTensor();
+  }
+  return out;
+}
+
+void write_bytes(const std::string& path, const std::vector<char>& bytes) {
+  write_file_atomic(path, bytes.data(), bytes.size());
+}
+
+}  // namespace
+
+std::vector<char> pickle_tensor_dict(const std::map<std::string, torch::Tensor>& tensors) {
+  return torch::jit::pickle_save(c10::IValue(to_dict(tensors)));
+}
+
+void save_checkpoint(const std::string& path, const CheckpointData& data) {
+  c10::impl::GenericDict top(c10::StringType::get(), c10::AnyType::get());
+  top.insert("format", std::string("r2s2-checkpoint"));
+  top.insert("version", kCheckpointVersion);
+  top.insert("config", train_config_to_json(data.info.config));
+  top.insert("meta", meta_to_json(data.info));
+  top.insert("model", to_dict(data.model));
+  top.insert("optimizer", to_dict(data.optimizer));
+  top.insert("adam_step", data.adam_step);
+  const auto& steps = data.info.step_losses;
+  auto t = torch::zeros({static_cast<std::int64_t>(steps.size()), kStepColumns}, torch::kFloat64);
+  auto acc = t.accessor<double, 2>();
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    for (int c = 0; c < kStepColumns && c < static_cast<int>(steps[i].size()); ++c)
+      acc[static_cast<std::int64_t>(i)][c] = steps[i][c];
+  top.insert("step_losses", t);
+  write_bytes(path, torch::jit::pickle_save(c10::IValue(top)));
+}
+
+CheckpointData load_checkpoint(const std::string& path, bool with_tensors) {
+  if (!file_exists(path)) throw Error(path + ": checkpoint not found");
+  const std::vector<std::uint8_t> raw = read_binary_file(path);
+  c10::IValue v;
+  try {
+    v = torch::jit::pickle_load(std::vector<char>(raw.begin(), raw.end()));
+  } catch (const std::exception& e) {
+    throw Error(path + ": not a readable checkpoint (" + std::string(e.what()).substr(0, 200) + ")");
+  }
+  if (!v.isGenericDict()) throw Error(path + ": not an r2s2 checkpoint (top level is not a dict)");
+  auto top = v.toGenericDict();
+  auto get = [&](const char* key) -> c10::IValue {
+    if (!top.contains(key)) throw Error(path + ": checkpoint lacks '" + key + "' (not an r2s2 checkpoint?)");
+    return top.at(key);
+  };
+  if (!get("format").isString() || get("format").toStringRef() != "r2s2-checkpoint")
+    throw Error(path + ": not an r2s2 checkpoint (exported weights cannot be resumed or evaluated)");
+  if (get("version").toInt() != kCheckpointVersion)
+    throw Error(path + ": checkpoint version " + std::to_string(get("version").toInt()) + ", this build reads " +
+                std::to_string(kCheckpointVersion));
+  CheckpointData d;
+  d.info.config = train_config_from_json(get("config").toStringRef(), path + " (config)");
+  meta_from_json(get("meta").toStringRef(), path, d.info);
+  d.info.partition = make_partition(d.info.config.task, d.info.ula_channels);
+  d.adam_step = get("adam_step").toInt();
+  auto steps = get("step_losses").toTensor();
+  if (steps.dim() != 2 || steps.size(1) != kStepColumns) throw Error(path + ": malformed step_losses");
+  auto acc = steps.accessor<double, 2>();
+  d.info.step_losses.assign(static_cast<std::size_t>(steps.size(0)), std::vector<double>(kStepColumns));
+  for (std::int64_t i = 0; i < steps.size(0); ++i)
+    for (int c = 0; c < kStepColumns; ++c) d.info.step_losses[static_cast<std::size_t>(i)][c] = acc[i][c];
+  if (with_tensors) {
+    d.model = from_dict(get("model"), path, "model");
+    d.optimizer = from_dict(get("optimizer"), path, "optimizer");
+  }
+  return d;
+}
+
+std::map<std::string, torch::Tensor> module_state(torch::nn::Module& module) {
+  std::map<std::string, torch::Tensor> out;
+  for (const auto& p : module.named_parameters()) out[p.key()] = p.value().detach().clone();
+  for (const auto& b : module.named_buffers()) out[b.key()] = b.value().detach().clone();
+  return out;
+}
+
+void load_module_state(torch::nn::Module& module, const std::map<std::string, torch::Tensor>& state,
+                       const std::string& source) {
+  torch::NoGradGuard no_grad;
+  std::size_t used = 0;
+  auto load = [&](const std::string& name, torch::Tensor& target) {
+    auto it = state.find(name);
+    if (it == state.end()) throw Error(source + ": weights lack '" + name + "' (different model architecture?)");
+    if (it->second.sizes() != target.sizes())
+      throw Error(source + ": weight '" + name + "' has shape " + c10::str(it->second.sizes()) + ", the model needs " +
+                  c10::str(target.sizes()) + " (different width, depth or channel count?)");
+    target.copy_(it->second);
+    ++used;
+  };
+  for (auto& p : module.named_parameters()) load(p.key(), p.value());
+  for (auto& b : module.named_buffers()) load(b.key(), b.value());
+  if (used != state.size()) throw Error(source + ": weights hold tensors the model does not have");
+}
+
+}  // namespace r2s2::train::detail
+
+namespace r2s2::train {
+
+CheckpointInfo read_checkpoint_info(const std::string& path) { return detail::load_checkpoint(path, false).info; }
+
+void export_weights(const std::string& checkpoint_path, const std::string& out_path) {
+  auto d = detail::load_checkpoint(checkpoint_path, true);
+  auto bytes = detail::pickle_tensor_dict(d.model);
+  write_file_atomic(out_path, bytes.data(), bytes.size());
+}
+
+}  // namespace r2s2::train

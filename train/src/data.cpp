@@ -1,0 +1,200 @@
+#include "r2s2/train/data.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/window.h"
+
+namespace r2s2::train {
+
+RangeDopplerOptions range_doppler_options(const DataConfig& data) {
+  RangeDopplerOptions o;
+  o.range_window = parse_window(data.range_window);
+  o.doppler_window = parse_window(data.doppler_window);
+  o.remove_dc = data.remove_dc;
+  o.remove_static_clutter = data.remove_static_clutter;
+  o.compensate_tdm = data.compensate_tdm;
+  o.threads = 1;
+  return o;
+}
+
+RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const UniformLine& ula) {
+  const std::size_t n = ula.channels.size(), r = rd.dim(1), d = rd.dim(2);
+  RangeDopplerCube out(n, r, d);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int ch = ula.channels[i];
+    if (ch < 0 || static_cast<std::size_t>(ch) >= rd.dim(0))
+      throw Error("ULA channel " + std::to_string(ch) + " is outside the cube's " + std::to_string(rd.dim(0)) +
+                  " virtual channels");
+    std::copy(rd.plane(ch), rd.plane(ch) + r * d, out.plane(i));
+  }
+  return out;
+}
+
+double normalization_divisor(const RangeDopplerCube& cube, const std::vector<bool>& known,
+                             const NormalizationSpec& spec) {
+  if (spec.mode == NormalizationMode::Fixed) {
+    if (!(spec.scale > 0) || !std::isfinite(spec.scale)) throw Error("normalisation: fixed scale must be positive");
+    return spec.scale;
+  }
+  if (known.size() != cube.dim(0))
+    throw Error("normalisation: mask has " + std::to_string(known.size()) + " entries, cube " +
+                std::to_string(cube.dim(0)) + " channels");
+  const std::size_t plane = cube.dim(1) * cube.dim(2);
+  double sum = 0;
+  std::size_t cells = 0;
+  for (std::size_t c = 0; c < cube.dim(0); ++c) {
+    if (!known[c]) continue;
+    double e = 0;
+    const cfloat* p = cube.plane(c);
+    for (std::size_t i = 0; i < plane; ++i) e += std::norm(cdouble(p[i]));
+    if (e == 0) continue;  // an identically zero (dead) channel says nothing about the scale
+    sum += e;
+    cells += plane;
+  }
+  if (cells == 0 || !(sum > 0)) return 1.0;
+  const double s = std::sqrt(sum / static_cast<double>(cells));
+  if (!std::isfinite(s)) throw Error("normalisation: range-Doppler data is not finite");
+  return s;
+}
+
+void fill_batch_slot(Batch& b, int slot, const RangeDopplerCube& cube, const std::vector<bool>& known,
+                     double divisor, int frame_index) {
+  if (static_cast<int>(cube.dim(0)) != b.channels || static_cast<int>(cube.dim(1)) != b.range_bins ||
+      static_cast<int>(cube.dim(2)) != b.doppler_bins)
+    throw Error("frame " + std::to_string(frame_index) + ": ULA cube (" + std::to_string(cube.dim(0)) + ", " +
+                std::to_string(cube.dim(1)) + ", " + std::to_string(cube.dim(2)) + ") does not match the batch (" +
+                std::to_string(b.channels) + ", " + std::to_string(b.range_bins) + ", " +
+                std::to_string(b.doppler_bins) + ")");
+  const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
+  const float inv = static_cast<float>(1.0 / divisor);
+  float* dst = b.data.data() + static_cast<std::size_t>(slot) * b.channels * 2 * plane;
+  for (int c = 0; c < b.channels; ++c) {
+    const cfloat* src = cube.plane(c);
+    float* re = dst + static_cast<std::size_t>(c) * 2 * plane;
+    float* im = re + plane;
+    for (std::size_t i = 0; i < plane; ++i) {
+      re[i] = src[i].real() * inv;
+      im[i] = src[i].imag() * inv;
+    }
+    b.known[static_cast<std::size_t>(slot) * b.channels + c] = known[c] ? 1.0f : 0.0f;
+  }
+  b.scale[slot] = divisor;
+  b.frames[slot] = frame_index;
+}
+
+FrameSource::FrameSource(std::string dataset_dir, const DataConfig& data, Partition partition, NormalizationSpec norm)
+    : dir_(std::move(dataset_dir)), partition_(std::move(partition)), norm_(norm) {
+  manifest_ = load_dataset_manifest(dir_);
+  ula_ = manifest_.radar.azimuth_ula();
+  if (static_cast<int>(ula_.channels.size()) != partition_.ula_channels)
+    throw Error(dir_ + ": the radar '" + manifest_.radar.name + "' has a " + std::to_string(ula_.channels.size()) +
+                "-channel azimuth ULA, the partition needs " + std::to_string(partition_.ula_channels));
+  processor_ = std::make_unique<RangeDopplerProcessor>(manifest_.radar, range_doppler_options(data));
+}
+
+int FrameSource::range_bins() const { return processor_->range_bins(); }
+int FrameSource::doppler_bins() const { return processor_->doppler_bins(); }
+
+RangeDopplerCube FrameSource::ula_range_doppler(const AdcCube& adc) const {
+  return extract_ula(processor_->process(adc), ula_);
+}
+
+RangeDopplerCube FrameSource::ula_range_doppler(int frame_index) const {
+  return ula_range_doppler(read_dataset_frame(dir_, manifest_, frame_index));
+}
+
+double FrameSource::estimate_fixed_scale(const std::vector<int>& frames, int max_frames) const {
+  const std::vector<bool> known = partition_.known_mask(0);
+  NormalizationSpec rms;
+  double sum = 0;
+  int used = 0;
+  for (std::size_t i = 0; i < frames.size() && used < max_frames; ++i, ++used) {
+    const double s = normalization_divisor(ula_range_doppler(frames[i]), known, rms);
+    sum += s * s;
+  }
+  if (used == 0) throw Error(dir_ + ": no training frames to estimate the fixed normalisation scale from");
+  return std::sqrt(sum / used);
+}
+
+// ---- BatchLoader -----------------------------------------------------------------------------------------
+
+BatchLoader::BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads,
+                         int prefetch)
+    : source_(source), batches_(std::move(batches)), prefetch_(static_cast<std::size_t>(std::max(1, prefetch))) {
+  const int n = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, batches_.size()))));
+  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker(); });
+}
+
+BatchLoader::~BatchLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  for (auto& t : threads_) t.join();
+}
+
+Batch BatchLoader::build(std::size_t index) const {
+  const auto& items = batches_[index];
+  Batch b;
+  b.size = static_cast<int>(items.size());
+  b.channels = source_.partition().ula_channels;
+  b.range_bins = source_.range_bins();
+  b.doppler_bins = source_.doppler_bins();
+  const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
+  b.data.assign(static_cast<std::size_t>(b.size) * b.channels * 2 * plane, 0.0f);
+  b.known.assign(static_cast<std::size_t>(b.size) * b.channels, 0.0f);
+  b.scale.assign(b.size, 1.0);
+  b.frames.assign(b.size, 0);
+  for (int i = 0; i < b.size; ++i) {
+    const LoadItem& it = items[i];
+    RangeDopplerCube cube = source_.ula_range_doppler(it.frame);
+    const std::vector<bool> known = source_.partition().known_mask(it.mask_seed, it.fixed_missing);
+    fill_batch_slot(b, i, cube, known, normalization_divisor(cube, known, source_.normalization()), it.frame);
+  }
+  return b;
+}
+
+void BatchLoader::worker() {
+  for (;;) {
+    std::size_t index;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [&] {
+        return stop_ || next_claim_ >= batches_.size() || (alive_ < prefetch_ && !error_);
+      });
+      if (stop_ || next_claim_ >= batches_.size() || error_) return;
+      index = next_claim_++;
+      ++alive_;
+      peak_alive_ = std::max(peak_alive_, alive_);
+    }
+    try {
+      Batch b = build(index);
+      std::lock_guard<std::mutex> lock(mutex_);
+      ready_.emplace(index, std::move(b));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
+    cv_.notify_all();
+  }
+}
+
+bool BatchLoader::next(Batch& out) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (next_out_ >= batches_.size()) return false;
+  cv_.wait(lock, [&] { return error_ || ready_.count(next_out_); });
+  if (error_) std::rethrow_exception(error_);
+  auto it = ready_.find(next_out_);
+  out = std::move(it->second);
+  ready_.erase(it);
+  ++next_out_;
+  --alive_;
+  lock.unlock();
+  cv_.notify_all();
+  return true;
+}
+
+}  // namespace r2s2::train

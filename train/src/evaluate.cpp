@@ -1,0 +1,349 @@
+#include "r2s2/train/evaluate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core_seam.h"
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/core/npy.h"
+#include "r2s2/core/parallel.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/train/data.h"
+#include "r2s2/train/reconstructor.h"
+
+namespace r2s2::train {
+
+using namespace detail;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// Zeroes channels outside the partition's array (they take part in neither prediction nor metrics).
+void restrict_to_array(RangeDopplerCube& cube, const Partition& p) {
+  const std::size_t plane = cube.dim(1) * cube.dim(2);
+  for (int c = 0; c < p.ula_channels; ++c)
+    if (!p.in_array[c]) std::fill(cube.plane(c), cube.plane(c) + plane, cfloat(0, 0));
+}
+
+// Geometry for bird's-eye images.
+struct Geometry {
+  double range_resolution = 1, wavelength = 1, spacing = 0.5, velocity_resolution = 1;
+};
+
+Geometry geometry_of(const RadarConfig& radar) {
+  Geometry g;
+  g.range_resolution = radar.range_resolution_m();
+  g.wavelength = radar.wavelength_m();
+  g.spacing = radar.azimuth_ula().spacing_m;
+  g.velocity_resolution = radar.velocity_resolution_mps();
+  return g;
+}
+
+// Beamformer power summed over Doppler, Cartesian bird's-eye view (rows: far at the top).
+Array2<float> birds_eye(const RangeDopplerCube& cube, int nfft, const Geometry& g, double& half_width_m) {
+  const Array3<cfloat> bf = beam_space(cube, nfft);  // (bin, range, Doppler)
+  const int bins = static_cast<int>(bf.dim(0)), ranges = static_cast<int>(bf.dim(1));
+  const int dopplers = static_cast<int>(bf.dim(2));
+  Array2<float> ra(static_cast<std::size_t>(ranges), static_cast<std::size_t>(bins), 0.0f);
+  for (int k = 0; k < bins; ++k)
+    for (int r = 0; r < ranges; ++r) {
+      double s = 0;
+      for (int d = 0; d < dopplers; ++d) s += std::norm(bf(k, r, d));
+      ra(r, k) = static_cast<float>(s);
+    }
+  const double max_sin = std::min(1.0, g.wavelength / (2.0 * g.spacing));
+  const double max_range = ranges * g.range_resolution;
+  half_width_m = max_range * max_sin;
+  const int height = ranges, width = std::max(2, static_cast<int>(std::lround(2.0 * height * max_sin)));
+  Array2<float> out(static_cast<std::size_t>(height), static_cast<std::size_t>(width),
+                    std::numeric_limits<float>::quiet_NaN());
+  for (int row = 0; row < height; ++row) {
+    const double y = max_range * (height - row - 0.5) / height;
+    for (int col = 0; col < width; ++col) {
+      const double x = -half_width_m + 2.0 * half_width_m * (col + 0.5) / width;
+      const double r = std::hypot(x, y), sin_az = x / r;
+      if (r >= max_range || std::abs(sin_az) > max_sin) continue;
+      const int rb = std::min(ranges - 1, static_cast<int>(r / g.range_resolution));
+      // docs/conventions.md: bin k of N is sin(az) = -(k - N/2) lambda / (N d).
+      const double f = -sin_az * bins * g.spacing / g.wavelength;
+      int kb = static_cast<int>(std::lround(f + bins / 2));
+      kb = ((kb % bins) + bins) % bins;
+      out(row, col) = ra(rb, kb);
+    }
+  }
+  return out;
+}
+
+// Range-Doppler power summed over the given channels; rows: far range at the top.
+Array2<float> rd_power(const RangeDopplerCube& cube, const std::vector<int>& channels) {
+  const std::size_t r = cube.dim(1), d = cube.dim(2);
+  Array2<float> out(r, d, 0.0f);
+  for (int c : channels)
+    for (std::size_t i = 0; i < r; ++i)
+      for (std::size_t j = 0; j < d; ++j) out(r - 1 - i, j) += std::norm(cube(c, i, j));
+  return out;
+}
+
+double max_db(const Array2<float>& power) {
+  float m = 0;
+  for (std::size_t i = 0; i < power.size(); ++i)
+    if (std::isfinite(power.data()[i])) m = std::max(m, power.data()[i]);
+  return m > 0 ? 10.0 * std::log10(m) : 0.0;
+}
+
+void render_frame(const std::string& prefix, const RangeDopplerCube& input, const RangeDopplerCube& pred,
+                  const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft, const Geometry& g,
+                  const std::string& tag) {
+  double half = 0;
+  const Array2<float> bev_label = birds_eye(label, nfft, g, half);
+  const Array2<float> bev_pred = birds_eye(pred, nfft, g, half);
+  const Array2<float> bev_input = birds_eye(input, nfft, g, half);
+  MapPlot bev;
+  bev.x_label = "x (m)";
+  bev.y_label = "y (m)";
+  bev.x_min = -half;
+  bev.x_max = half;
+  bev.y_min = 0;
+  bev.y_max = static_cast<double>(label.dim(1)) * g.range_resolution;
+  bev.use_max_db = true;
+  bev.max_db = max_db(bev_label);
+  bev.title = tag + " input array";
+  // The input array has fewer channels: its own peak sets its scale so its shape stays visible.
+  MapPlot bev_in = bev;
+  bev_in.max_db = max_db(bev_input);
+  write_power_map(prefix + "_bev_input.png", bev_input, bev_in);
+  bev.title = tag + " predicted";
+  write_power_map(prefix + "_bev_pred.png", bev_pred, bev);
+  bev.title = tag + " label";
+  write_power_map(prefix + "_bev_label.png", bev_label, bev);
+  if (label_channels.empty()) return;
+  MapPlot rd;
+  rd.x_label = "velocity (m/s)";
+  rd.y_label = "range (m)";
+  const double dbins = static_cast<double>(label.dim(2));
+  rd.x_min = -dbins / 2 * g.velocity_resolution - 0.5 * g.velocity_resolution;
+  rd.x_max = rd.x_min + dbins * g.velocity_resolution;
+  rd.y_min = 0;
+  rd.y_max = bev.y_max;
+  const Array2<float> rd_label = rd_power(label, label_channels);
+  rd.use_max_db = true;
+  rd.max_db = max_db(rd_label);
+  rd.title = tag + " range-Doppler, predicted channels";
+  write_power_map(prefix + "_rd_pred.png", rd_power(pred, label_channels), rd);
+  rd.title = tag + " range-Doppler, label channels";
+  write_power_map(prefix + "_rd_label.png", rd_label, rd);
+}
+
+std::string six(int i) {
+  char b[16];
+  std::snprintf(b, sizeof b, "%06d", i);
+  return b;
+}
+
+}  // namespace
+
+EvalSummary evaluate(const EvalOptions& opt) {
+  if (!have_core_metrics())
+    throw Error("r2s2 eval: this build's core lacks baselines.h/metrics.h (the evaluation metrics)");
+  if (opt.out_dir.empty()) throw Error("eval: no output directory (--out)");
+  Reconstructor model(opt.model_path, opt.threads);
+  const CheckpointInfo& info = model.info();
+  const Partition& part = model.partition();
+  const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
+  std::vector<int> frames;
+  if (opt.split == "all") {
+    for (const auto& f : manifest.frames) frames.push_back(f.index);
+  } else {
+    frames = manifest.frame_indices(parse_split(opt.split));
+  }
+  if (opt.max_frames > 0 && static_cast<int>(frames.size()) > opt.max_frames) frames.resize(opt.max_frames);
+  if (frames.empty()) throw Error(opt.dataset_dir + ": no frames in split '" + opt.split + "'");
+  if (part.kind == TaskKind::Missing && opt.fixed_missing > part.max_missing && !opt.quiet)
+    std::cerr << "r2s2 eval: note: " << opt.fixed_missing << " missing channels is beyond the " << part.max_missing
+              << " the model was trained with\n";
+  const UniformLine ula = manifest.radar.azimuth_ula();
+  if (static_cast<int>(ula.channels.size()) != part.ula_channels)
+    throw Error(opt.dataset_dir + ": radar '" + manifest.radar.name + "' has a " + std::to_string(ula.channels.size()) +
+                "-channel ULA; the model was trained on " + std::to_string(part.ula_channels));
+  const RangeDopplerProcessor processor(manifest.radar, range_doppler_options(info.config.data));
+  const Geometry geo = geometry_of(manifest.radar);
+  make_directories(opt.out_dir);
+  if (opt.image_frames > 0) make_directories(opt.out_dir + "/frames");
+
+  std::vector<std::string> names = {"model"};
+  if (opt.baselines)
+    for (const auto& b : baseline_names()) names.push_back(b);
+  std::vector<SeamMetrics> sums(names.size());
+  double model_ms = 0;
+  int rendered = 0;
+  const int batch = std::max(1, opt.batch_size);
+  for (std::size_t start = 0; start < frames.size(); start += static_cast<std::size_t>(batch)) {
+    const std::size_t end = std::min(frames.size(), start + static_cast<std::size_t>(batch));
+    const std::size_t n = end - start;
+    std::vector<RangeDopplerCube> labels(n);
+    std::vector<std::vector<bool>> known(n);
+    parallel_for(n, opt.threads, [&](std::size_t a, std::size_t b) {
+      for (std::size_t i = a; i < b; ++i) {
+        labels[i] = extract_ula(processor.process(read_dataset_frame(opt.dataset_dir, manifest, frames[start + i])), ula);
+        restrict_to_array(labels[i], part);
+        known[i] = part.known_mask(mask_seed(info.config.seed, -1, frames[start + i]), opt.fixed_missing);
+      }
+    });
+    const auto t0 = Clock::now();
+    const std::vector<RangeDopplerCube> preds = model.reconstruct(labels, known);
+    model_ms += ms_since(t0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::vector<int> evaluated = part.labels_for(known[i]);
+      std::vector<SeamMetrics> m(names.size());
+      m[0] = frame_metrics(preds[i], labels[i], evaluated, opt.beam_nfft);
+      for (std::size_t k = 1; k < names.size(); ++k) {
+        RangeDopplerCube cube = labels[i];
+        reconstruct_baseline(cube, known[i], names[k], opt.threads);
+        restrict_to_array(cube, part);
+        m[k] = frame_metrics(cube, labels[i], evaluated, opt.beam_nfft);
+      }
+      for (std::size_t k = 0; k < names.size(); ++k) {
+        sums[k].rd_l1 += m[k].rd_l1;
+        sums[k].rd_psnr_db += m[k].rd_psnr_db;
+        sums[k].bf_l1 += m[k].bf_l1;
+        sums[k].bf_psnr_db += m[k].bf_psnr_db;
+      }
+      if (rendered < opt.image_frames && have_core_images()) {
+        RangeDopplerCube input = labels[i];
+        reconstruct_baseline(input, known[i], "zero_fill", opt.threads);
+        render_frame(opt.out_dir + "/frames/" + six(frames[start + i]), input, preds[i], labels[i], evaluated,
+                     std::max(64, part.ula_channels), geo, "frame " + std::to_string(frames[start + i]));
+        ++rendered;
+      }
+    }
+    if (!opt.quiet)
+      std::cerr << "\rr2s2 eval: " << end << "/" << frames.size() << " frames" << (end == frames.size() ? "\n" : "")
+                << std::flush;
+  }
+  EvalSummary s;
+  s.task = task_name(part.kind);
+  s.split = opt.split;
+  s.frames = static_cast<int>(frames.size());
+  s.model_ms_per_frame = model_ms / static_cast<double>(frames.size());
+  const double nf = static_cast<double>(frames.size());
+  for (std::size_t k = 0; k < names.size(); ++k)
+    s.methods.push_back({names[k], sums[k].rd_l1 / nf, sums[k].rd_psnr_db / nf, sums[k].bf_l1 / nf, sums[k].bf_psnr_db / nf});
+  write_text_atomic(opt.out_dir + "/metrics.json", metrics_json(s));
+  write_text_atomic(opt.out_dir + "/metrics.md", metrics_markdown(s));
+  return s;
+}
+
+std::string metrics_json(const EvalSummary& s) {
+  nlohmann::ordered_json methods = nlohmann::ordered_json::object();
+  for (const auto& m : s.methods)
+    methods[m.name] = {{"rd_l1", m.rd_l1}, {"rd_psnr_db", m.rd_psnr_db}, {"bf_l1", m.bf_l1}, {"bf_psnr_db", m.bf_psnr_db}};
+  nlohmann::ordered_json j = {{"task", s.task}, {"frames", s.frames}, {"methods", methods}};
+  return j.dump(2) + "\n";
+}
+
+std::string metrics_markdown(const EvalSummary& s) {
+  std::ostringstream o;
+  char buf[256];
+  o << "Task `" << s.task << "`, split `" << s.split << "`, " << s.frames << " frames. L1: paper eq. 3 (lower is "
+    << "better); PSNR in dB (higher is better). Model reconstruction " << s.model_ms_per_frame << " ms/frame.\n\n";
+  o << "| method | RD L1 | RD PSNR (dB) | BF L1 | BF PSNR (dB) |\n|---|---|---|---|---|\n";
+  for (const auto& m : s.methods) {
+    std::snprintf(buf, sizeof buf, "| %s | %.4f | %.3f | %.4f | %.3f |\n", m.name.c_str(), m.rd_l1, m.rd_psnr_db,
+                  m.bf_l1, m.bf_psnr_db);
+    o << buf;
+  }
+  return o.str();
+}
+
+InferSummary infer(const InferOptions& opt) {
+  Reconstructor model(opt.model_path, opt.threads);
+  const Partition& part = model.partition();
+  const RadarConfig radar = opt.radar_path.empty() ? model.radar() : load_radar_config(opt.radar_path);
+  std::vector<std::string> inputs;
+  namespace fs = std::filesystem;
+  if (fs::is_directory(opt.input_path)) {
+    for (const auto& e : fs::directory_iterator(opt.input_path))
+      if (e.is_regular_file() && e.path().extension() == ".npy") inputs.push_back(e.path().string());
+    std::sort(inputs.begin(), inputs.end());
+    if (inputs.empty()) throw Error(opt.input_path + ": no .npy frames in the directory");
+  } else {
+    if (!fs::exists(opt.input_path)) throw Error(opt.input_path + ": no such file or directory");
+    inputs.push_back(opt.input_path);
+  }
+  make_directories(opt.out_dir);
+  const Geometry geo = geometry_of(radar);
+  InferSummary s;
+  for (const auto& in : inputs) {
+    InferFrame f;
+    f.input = in;
+    const AdcCube adc = read_cube_npy(in);
+    auto t0 = Clock::now();
+    RangeDopplerCube rd = model.ula_range_doppler(adc, radar);
+    restrict_to_array(rd, part);
+    f.processing_ms = ms_since(t0);
+    std::vector<bool> known = model.default_known();
+    if (part.kind == TaskKind::Missing) {
+      known.assign(part.ula_channels, true);
+      if (!opt.missing.empty()) {
+        for (int c : opt.missing) {
+          if (c < 0 || c >= part.ula_channels) throw Error("--missing: position " + std::to_string(c) + " outside the ULA");
+          known[c] = false;
+        }
+      } else {
+        const std::size_t plane = rd.dim(1) * rd.dim(2);
+        for (int c = 0; c < part.ula_channels; ++c)
+          known[c] = std::any_of(rd.plane(c), rd.plane(c) + plane, [](cfloat v) { return v != cfloat(0, 0); });
+        if (std::all_of(known.begin(), known.end(), [](bool k) { return k; }))
+          throw Error(in + ": no channel is all zero; pass --missing to say which channels to fill");
+      }
+    }
+    t0 = Clock::now();
+    const RangeDopplerCube full = model.reconstruct(rd, known);
+    f.reconstruction_ms = ms_since(t0);
+    const std::string stem = fs::path(in).stem().stem().string();
+    f.output = opt.out_dir + "/" + stem + ".rd.npy";
+    write_cube_npy(f.output, full);
+    if (opt.images && have_core_images() && have_core_metrics()) {
+      RangeDopplerCube input = rd;
+      for (int c = 0; c < part.ula_channels; ++c)
+        if (!known[c]) std::fill(input.plane(c), input.plane(c) + rd.dim(1) * rd.dim(2), cfloat(0, 0));
+      double half = 0;
+      MapPlot bev;
+      bev.x_label = "x (m)";
+      bev.y_label = "y (m)";
+      bev.y_max = static_cast<double>(rd.dim(1)) * geo.range_resolution;
+      const Array2<float> a = birds_eye(input, opt.beam_nfft, geo, half), b = birds_eye(full, opt.beam_nfft, geo, half);
+      bev.x_min = -half;
+      bev.x_max = half;
+      bev.title = stem + " input array";
+      write_power_map(opt.out_dir + "/" + stem + "_bev_input.png", a, bev);
+      bev.title = stem + " completed array";
+      write_power_map(opt.out_dir + "/" + stem + "_bev_pred.png", b, bev);
+    }
+    s.frames.push_back(f);
+  }
+  const std::size_t skip = s.frames.size() > 1 ? 1 : 0;
+  double rec = 0, tot = 0;
+  for (std::size_t i = skip; i < s.frames.size(); ++i) {
+    rec += s.frames[i].reconstruction_ms;
+    tot += s.frames[i].reconstruction_ms + s.frames[i].processing_ms;
+  }
+  const double n = static_cast<double>(s.frames.size() - skip);
+  s.mean_reconstruction_ms = rec / n;
+  s.mean_total_ms = tot / n;
+  return s;
+}
+
+}  // namespace r2s2::train

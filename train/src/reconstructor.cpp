@@ -1,0 +1,124 @@
+#include "r2s2/train/reconstructor.h"
+
+#include "checkpoint_io.h"
+#include "loss.h"
+#include "model.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/train/data.h"
+#include "torch_util.h"
+
+namespace r2s2::train {
+
+using namespace detail;
+
+struct Reconstructor::Impl {
+  CheckpointInfo info;
+  R2S2Net net{nullptr};
+  std::unique_ptr<RangeDopplerProcessor> processor;
+  UniformLine ula;
+  torch::Tensor input_index, in_array;
+};
+
+Reconstructor::Reconstructor(const std::string& path, int threads) : impl_(std::make_unique<Impl>()) {
+  configure_threads(threads);
+  CheckpointData d = load_checkpoint(path);
+  impl_->info = d.info;
+  ModelSpec spec;
+  spec.ula_channels = d.info.ula_channels;
+  spec.input_positions = d.info.partition.model_inputs;
+  spec.config = d.info.config.model;
+  impl_->net = R2S2Net(spec);
+  load_module_state(*impl_->net, d.model, path);
+  impl_->net->eval();
+  impl_->processor = std::make_unique<RangeDopplerProcessor>(d.info.radar, range_doppler_options(d.info.config.data));
+  impl_->ula = d.info.radar.azimuth_ula();
+  impl_->input_index = index_tensor(d.info.partition.model_inputs);
+  impl_->in_array = mask_tensor(d.info.partition.in_array);
+}
+
+Reconstructor::~Reconstructor() = default;
+
+const CheckpointInfo& Reconstructor::info() const { return impl_->info; }
+const Partition& Reconstructor::partition() const { return impl_->info.partition; }
+const RadarConfig& Reconstructor::radar() const { return impl_->info.radar; }
+int Reconstructor::ula_channels() const { return impl_->info.ula_channels; }
+
+std::vector<bool> Reconstructor::default_known() const {
+  const Partition& p = partition();
+  std::vector<bool> known(p.ula_channels, false);
+  for (int i : p.model_inputs) known[i] = true;
+  return known;
+}
+
+RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc) const {
+  return extract_ula(impl_->processor->process(adc), impl_->ula);
+}
+
+RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const {
+  RangeDopplerProcessor p(radar, range_doppler_options(impl_->info.config.data));
+  const UniformLine ula = radar.azimuth_ula();
+  if (static_cast<int>(ula.channels.size()) != ula_channels())
+    throw Error("radar '" + radar.name + "' has a " + std::to_string(ula.channels.size()) +
+                "-channel azimuth ULA; the model was trained on " + std::to_string(ula_channels()));
+  return extract_ula(p.process(adc), ula);
+}
+
+RangeDopplerCube Reconstructor::reconstruct(const RangeDopplerCube& ula_rd, const std::vector<bool>& known) const {
+  return reconstruct(std::vector<RangeDopplerCube>{ula_rd}, std::vector<std::vector<bool>>{known}).front();
+}
+
+std::vector<RangeDopplerCube> Reconstructor::reconstruct(const std::vector<RangeDopplerCube>& cubes,
+                                                         const std::vector<std::vector<bool>>& known) const {
+  if (cubes.size() != known.size()) throw Error("reconstruct: one known mask per cube needed");
+  if (cubes.empty()) return {};
+  const Partition& p = partition();
+  const int n = p.ula_channels;
+  Batch b;
+  b.size = static_cast<int>(cubes.size());
+  b.channels = n;
+  b.range_bins = static_cast<int>(cubes[0].dim(1));
+  b.doppler_bins = static_cast<int>(cubes[0].dim(2));
+  const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
+  b.data.assign(static_cast<std::size_t>(b.size) * n * 2 * plane, 0.0f);
+  b.known.assign(static_cast<std::size_t>(b.size) * n, 0.0f);
+  b.scale.assign(b.size, 1.0);
+  b.frames.assign(b.size, 0);
+  for (int i = 0; i < b.size; ++i) {
+    if (static_cast<int>(cubes[i].dim(0)) != n)
+      throw Error("reconstruct: cube has " + std::to_string(cubes[i].dim(0)) + " channels, the model's ULA " +
+                  std::to_string(n));
+    if (static_cast<int>(known[i].size()) != n) throw Error("reconstruct: known mask size differs from the ULA");
+    int count = 0;
+    for (int c = 0; c < n; ++c) count += known[i][c] ? 1 : 0;
+    if (count == 0) throw Error("reconstruct: no channel is known");
+    if (p.kind != TaskKind::Missing)
+      for (int c = 0; c < n; ++c)
+        if (known[i][c] != (std::find(p.model_inputs.begin(), p.model_inputs.end(), c) != p.model_inputs.end()))
+          throw Error("reconstruct: the model was trained for '" + p.describe() +
+                      "'; the known channels must be exactly its inputs");
+    fill_batch_slot(b, i, cubes[i], known[i], normalization_divisor(cubes[i], known[i], info().normalization), i);
+  }
+  torch::NoGradGuard no_grad;
+  auto data = batch_data(b), kn = batch_known(b);
+  auto pred = impl_->net->forward(model_input(data, kn, impl_->input_index)).contiguous();
+  auto acc = pred.accessor<float, 5>();
+  std::vector<RangeDopplerCube> out;
+  for (int i = 0; i < b.size; ++i) {
+    RangeDopplerCube cube(n, b.range_bins, b.doppler_bins, cfloat(0, 0));
+    const float s = static_cast<float>(b.scale[i]);
+    for (int c = 0; c < n; ++c) {
+      if (!p.in_array[c]) continue;
+      if (known[i][c]) {
+        std::copy(cubes[i].plane(c), cubes[i].plane(c) + plane, cube.plane(c));
+        continue;
+      }
+      for (int r = 0; r < b.range_bins; ++r)
+        for (int d = 0; d < b.doppler_bins; ++d) cube(c, r, d) = cfloat(acc[i][c][0][r][d] * s, acc[i][c][1][r][d] * s);
+    }
+    out.push_back(std::move(cube));
+  }
+  return out;
+}
+
+}  // namespace r2s2::train

@@ -1,0 +1,419 @@
+#include "r2s2/train/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "checkpoint_io.h"
+#include "core_seam.h"
+#include "dist.h"
+#include "loss.h"
+#include "model.h"
+#include "optim.h"
+#include "progress.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/train/data.h"
+#include "torch_util.h"
+
+namespace r2s2::train {
+
+using namespace detail;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+ModelSpec model_spec(const TrainConfig& c, const Partition& p) {
+  ModelSpec s;
+  s.ula_channels = p.ula_channels;
+  s.input_positions = p.model_inputs;
+  s.config = c.model;
+  return s;
+}
+
+std::string model_json(const ModelConfig& m) {
+  TrainConfig c;
+  c.model = m;
+  return nlohmann::json::parse(train_config_to_json(c))["model"].dump();
+}
+
+// Sums of per-sample values: total and the six terms, plus the sample count.
+struct LossSums {
+  std::array<double, 1 + kLossTerms> sum{};
+  double count = 0;
+  void add_batch(const LossResult& r, const std::array<double, kLossTerms>& weights) {
+    const auto b = r.terms[0].size(0);
+    std::vector<torch::Tensor> cols;
+    for (const auto& t : r.terms) cols.push_back(t.to(torch::kFloat64));
+    auto m = torch::stack(cols, 1);  // (B, 6)
+    auto acc = m.accessor<double, 2>();
+    for (std::int64_t i = 0; i < b; ++i) {
+      double total = 0;
+      for (int k = 0; k < kLossTerms; ++k) {
+        sum[1 + k] += acc[i][k];
+        total += weights[k] * acc[i][k];
+      }
+      sum[0] += total;
+    }
+    count += static_cast<double>(b);
+  }
+  void allreduce(ProcessGroup* group) {
+    if (!group) return;
+    auto t = torch::zeros({2 + kLossTerms}, torch::kFloat64);
+    for (int i = 0; i <= kLossTerms; ++i) t[i] = sum[i];
+    t[1 + kLossTerms] = count;
+    group->allreduce_sum(t);
+    for (int i = 0; i <= kLossTerms; ++i) sum[i] = t[i].item<double>();
+    count = t[1 + kLossTerms].item<double>();
+  }
+  std::vector<double> means() const {
+    std::vector<double> out;
+    for (double s : sum) out.push_back(count > 0 ? s / count : kNaN);
+    return out;
+  }
+};
+
+std::array<double, kLossTerms> loss_weights(const LossConfig& l) {
+  return {l.rd_rec, l.rd_energy, l.rd_tv, l.bf_rec, l.bf_energy, l.bf_tv};
+}
+
+void write_metrics_log(const std::string& path, const CheckpointInfo& info, int steps_per_epoch, int log_every,
+                       const TrainConfig& cfg, std::int64_t total_steps) {
+  std::ostringstream out;
+  std::size_t step_index = 0;
+  for (const auto& e : info.epochs) {
+    for (int s = 1; s <= steps_per_epoch && step_index < info.step_losses.size(); ++s, ++step_index) {
+      if (s % log_every != 0 && s != steps_per_epoch) continue;
+      const auto& v = info.step_losses[step_index];
+      nlohmann::json j = {{"type", "step"}, {"epoch", e.epoch}, {"step", s},
+                          {"global_step", step_index + 1}, {"loss", v[0]},
+                          {"lr", cosine_lr(cfg.optimizer, static_cast<std::int64_t>(step_index), total_steps)}};
+      for (int k = 0; k < kLossTerms; ++k) j[kLossTermNames[k]] = v[1 + k];
+      out << j.dump() << "\n";
+    }
+    nlohmann::json j = {{"type", "epoch"}, {"epoch", e.epoch}, {"train_loss", e.train_loss},
+                        {"lr", e.lr}, {"seconds", e.seconds}, {"best", e.epoch == info.best_epoch}};
+    j["val_loss"] = std::isfinite(e.val_loss) ? nlohmann::json(e.val_loss) : nlohmann::json(nullptr);
+    for (int k = 0; k < kLossTerms && k < static_cast<int>(e.val_terms.size()); ++k)
+      j[std::string("val_") + kLossTermNames[k]] =
+          std::isfinite(e.val_terms[k]) ? nlohmann::json(e.val_terms[k]) : nlohmann::json(nullptr);
+    out << j.dump() << "\n";
+  }
+  write_text_atomic(path, out.str());
+}
+
+void write_loss_curve(const std::string& path, const CheckpointInfo& info, int steps_per_epoch) {
+  CurveSeries steps{"train (per step)", {}, {}}, train{"train (epoch mean)", {}, {}}, val{"validation", {}, {}};
+  for (std::size_t i = 0; i < info.step_losses.size(); ++i) {
+    steps.x.push_back(static_cast<double>(i + 1) / steps_per_epoch);
+    steps.y.push_back(info.step_losses[i][0]);
+  }
+  for (const auto& e : info.epochs) {
+    train.x.push_back(e.epoch);
+    train.y.push_back(e.train_loss);
+    if (std::isfinite(e.val_loss)) {
+      val.x.push_back(e.epoch);
+      val.y.push_back(e.val_loss);
+    }
+  }
+  write_line_plot(path, {steps, train, val}, "R2-S2 training loss", "epoch", "loss");
+}
+
+std::vector<std::vector<LoadItem>> make_batches(const std::vector<int>& frames, int batch, int rank, int world,
+                                                std::uint64_t seed, int epoch) {
+  std::vector<std::vector<LoadItem>> out;
+  for (std::size_t start = 0; start < frames.size(); start += static_cast<std::size_t>(batch)) {
+    std::vector<LoadItem> local;
+    const std::size_t end = std::min(frames.size(), start + static_cast<std::size_t>(batch));
+    for (std::size_t i = start; i < end; ++i)
+      if (static_cast<int>((i - start) % static_cast<std::size_t>(world)) == rank)
+        local.push_back({frames[i], mask_seed(seed, epoch, frames[i]), 0});
+    out.push_back(std::move(local));
+  }
+  return out;
+}
+
+// Sum over ranks of every trainable parameter's gradient, as one flat buffer.
+void allreduce_gradients(ProcessGroup& group, const std::vector<torch::Tensor>& params) {
+  std::vector<torch::Tensor> flat;
+  for (const auto& p : params) flat.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}));
+  auto buffer = torch::cat(flat).contiguous();
+  group.allreduce_sum(buffer);
+  std::int64_t offset = 0;
+  torch::NoGradGuard no_grad;
+  for (const auto& p : params) {
+    auto part = buffer.narrow(0, offset, p.numel()).view(p.sizes());
+    if (p.grad().defined()) p.grad().copy_(part);
+    else p.mutable_grad() = part.clone();
+    offset += p.numel();
+  }
+}
+
+bool same_except_run_length(TrainConfig a, TrainConfig b) {
+  a.epochs = b.epochs;
+  a.threads = b.threads;
+  return train_config_to_json(a) == train_config_to_json(b);
+}
+
+}  // namespace
+
+std::int64_t model_parameter_count(const TrainConfig& config, int ula_channels) {
+  const Partition p = make_partition(config.task, ula_channels);
+  R2S2Net net(model_spec(config, p));
+  return count_parameters(*net);
+}
+
+TrainSummary train_model(const TrainOptions& opt) {
+  const auto run_start = Clock::now();
+  std::unique_ptr<ProcessGroup> group = process_group_from_environment();
+  const int rank = group ? group->rank() : 0, world = group ? group->world_size() : 1;
+  const bool lead = rank == 0 || opt.every_rank_writes;
+  const bool talk = rank == 0 && !opt.quiet;
+  if (opt.out_dir.empty()) throw Error("train: no output directory (--out)");
+  make_directories(opt.out_dir);
+  const std::string last_path = opt.out_dir + "/last.pt", best_path = opt.out_dir + "/best.pt";
+  const std::string weights_path = opt.out_dir + "/weights.pt";
+
+  // ---- configuration ----
+  TrainConfig cfg = opt.config;
+  CheckpointData resumed;
+  if (opt.resume) {
+    if (!file_exists(last_path)) throw Error(last_path + ": nothing to resume (no last.pt in the run directory)");
+    resumed = load_checkpoint(last_path);
+    if (opt.config_given && !same_except_run_length(opt.config, resumed.info.config))
+      throw Error("resume: the given training config differs from the run's (" + opt.out_dir +
+                  "/config.json); only epochs and threads may change on resume");
+    cfg = resumed.info.config;
+  } else if (file_exists(last_path)) {
+    throw Error(opt.out_dir + ": already holds a run (last.pt); pass --resume to continue it or choose another --out");
+  }
+  if (opt.epochs > 0) cfg.epochs = opt.epochs;
+  if (opt.threads >= 0) cfg.threads = opt.threads;
+  cfg.validate();
+  if (opt.resume && cfg.epochs < resumed.info.epoch)
+    throw Error("resume: the run has already completed " + std::to_string(resumed.info.epoch) + " epochs, more than --epochs " +
+                std::to_string(cfg.epochs));
+  const int threads = configure_threads(cfg.threads);
+
+  CheckpointData init;
+  NormalizationSpec norm{cfg.data.normalization, 1.0};
+  if (!opt.init_checkpoint.empty() && !opt.resume) {
+    init = load_checkpoint(opt.init_checkpoint);
+    if (model_json(init.info.config.model) != model_json(cfg.model) && talk)
+      std::cerr << "r2s2 train: using the model architecture of " << opt.init_checkpoint << " "
+                << model_json(init.info.config.model) << "\n";
+    cfg.model = init.info.config.model;
+    norm = init.info.normalization;
+    cfg.data.normalization = norm.mode;
+    if (norm.mode == NormalizationMode::Fixed) cfg.data.normalization_scale = norm.scale;
+  }
+  if (opt.resume) norm = resumed.info.normalization;
+
+  // ---- data ----
+  const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
+  const int ula_n = static_cast<int>(manifest.radar.azimuth_ula().channels.size());
+  const Partition partition = make_partition(cfg.task, ula_n);
+  if (!init.model.empty() && init.info.ula_channels != ula_n)
+    throw Error(opt.init_checkpoint + ": trained on a " + std::to_string(init.info.ula_channels) +
+                "-channel ULA, the dataset's radar has " + std::to_string(ula_n));
+  FrameSource source(opt.dataset_dir, cfg.data, partition, norm);
+  std::vector<int> train_frames = manifest.frame_indices(Split::Train);
+  std::vector<int> val_frames = manifest.frame_indices(Split::Validation);
+  if (cfg.data.max_train_frames > 0 && static_cast<int>(train_frames.size()) > cfg.data.max_train_frames) {
+    seeded_shuffle(train_frames, mix64(cfg.seed ^ 0x627564676574ULL));  // "budget": nested subsets across sizes
+    train_frames.resize(static_cast<std::size_t>(cfg.data.max_train_frames));
+    std::sort(train_frames.begin(), train_frames.end());
+  }
+  if (cfg.data.max_val_frames > 0 && static_cast<int>(val_frames.size()) > cfg.data.max_val_frames)
+    val_frames.resize(static_cast<std::size_t>(cfg.data.max_val_frames));
+  if (train_frames.empty()) throw Error(opt.dataset_dir + ": the manifest has no frames in the train split");
+  if (norm.mode == NormalizationMode::Fixed && !opt.resume && init.model.empty()) {
+    norm.scale = cfg.data.normalization_scale > 0 ? cfg.data.normalization_scale : source.estimate_fixed_scale(train_frames);
+    cfg.data.normalization_scale = norm.scale;
+    source.set_normalization(norm);
+  }
+
+  const int steps_per_epoch = static_cast<int>((train_frames.size() + cfg.batch_size - 1) / cfg.batch_size);
+  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * cfg.epochs;
+
+  // ---- model and optimiser ----
+  torch::manual_seed(cfg.seed);
+  R2S2Net net(model_spec(cfg, partition));
+  if (!init.model.empty()) load_module_state(*net, init.model, opt.init_checkpoint);
+  if (opt.resume) load_module_state(*net, resumed.model, last_path);
+  if (group) {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->parameters()) group->broadcast(p);
+  }
+  std::vector<std::pair<std::string, torch::Tensor>> trainable;
+  std::vector<torch::Tensor> trainable_tensors;
+  for (auto& p : net->named_parameters()) {
+    const bool freeze = cfg.freeze_encoder && net->is_encoder_parameter(p.key());
+    p.value().set_requires_grad(!freeze);
+    if (!freeze) {
+      trainable.emplace_back(p.key(), p.value());
+      trainable_tensors.push_back(p.value());
+    }
+  }
+  if (trainable.empty()) throw Error("train: every parameter is frozen");
+  Adam adam(trainable, cfg.optimizer);
+  if (opt.resume) adam.load_state(resumed.optimizer, resumed.adam_step);
+
+  CheckpointInfo info;
+  if (opt.resume) {
+    info = resumed.info;
+    info.config = cfg;
+  } else {
+    info.config = cfg;
+    info.radar = manifest.radar;
+    info.ula_channels = ula_n;
+    info.partition = partition;
+    info.normalization = norm;
+    info.best_val_loss = kNaN;
+  }
+  info.parameters = count_parameters(*net);
+  if (lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
+  if (talk) {
+    std::cerr << "r2s2 train: " << partition.describe() << "\n"
+              << "  model: " << info.parameters << " parameters (width " << cfg.model.width << ", depth "
+              << cfg.model.depth << ", embed " << cfg.model.embed_dim << ")" << (cfg.freeze_encoder ? ", encoder frozen" : "")
+              << "\n  data: " << train_frames.size() << " train / " << val_frames.size() << " val frames, "
+              << source.range_bins() << " range x " << source.doppler_bins() << " Doppler bins, batch "
+              << cfg.batch_size << ", " << steps_per_epoch << " steps/epoch\n"
+              << "  threads: " << threads << " LibTorch, " << cfg.data.loader_threads << " loader"
+              << (world > 1 ? ", data-parallel over " + std::to_string(world) + " ranks" : std::string()) << "\n";
+  }
+
+  const torch::Tensor input_index = index_tensor(partition.model_inputs);
+  const torch::Tensor in_array = mask_tensor(partition.in_array);
+  const auto weights = loss_weights(cfg.loss);
+  ProgressBar bar(talk && opt.progress, cfg.log_every_steps);
+
+  auto validate = [&]() -> std::vector<double> {
+    LossSums sums;
+    if (!val_frames.empty()) {
+      torch::NoGradGuard no_grad;
+      net->eval();
+      std::vector<std::vector<LoadItem>> batches;
+      std::vector<LoadItem> cur;
+      for (std::size_t i = 0; i < val_frames.size(); ++i) {
+        if (static_cast<int>(i % static_cast<std::size_t>(world)) != rank) continue;
+        cur.push_back({val_frames[i], mask_seed(cfg.seed, -1, val_frames[i]), 0});
+        if (static_cast<int>(cur.size()) == cfg.batch_size) batches.push_back(std::move(cur)), cur.clear();
+      }
+      if (!cur.empty()) batches.push_back(std::move(cur));
+      BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches);
+      Batch b;
+      while (loader.next(b)) {
+        auto data = batch_data(b), known = batch_known(b);
+        auto pred = net->forward(model_input(data, known, input_index));
+        sums.add_batch(r2s2_loss(pred, data, known, in_array, cfg.loss, 1.0), weights);
+      }
+      net->train();
+    }
+    sums.allreduce(group.get());
+    return sums.means();
+  };
+
+  const int last_epoch = opt.stop_after_epoch > 0 ? std::min(cfg.epochs, opt.stop_after_epoch) : cfg.epochs;
+  for (int epoch = info.epoch + 1; epoch <= last_epoch; ++epoch) {
+    const auto epoch_start = Clock::now();
+    std::vector<int> order = train_frames;
+    seeded_shuffle(order, mix64(cfg.seed ^ (0x65706f6368ULL + static_cast<std::uint64_t>(epoch))));  // "epoch"
+    auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch);
+    std::vector<int> global_sizes;
+    for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
+      global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));
+    BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches);
+    net->train();
+    double epoch_loss = 0, lr = 0;
+    Batch b;
+    for (int step = 0; step < steps_per_epoch; ++step) {
+      const auto step_start = Clock::now();
+      if (!loader.next(b)) throw Error("train: loader ended early (internal error)");
+      lr = cosine_lr(cfg.optimizer, info.global_step, total_steps);
+      for (auto& p : trainable_tensors)
+        if (p.grad().defined()) p.mutable_grad().zero_();
+      LossSums sums;
+      if (b.size > 0) {
+        auto data = batch_data(b), known = batch_known(b);
+        auto pred = net->forward(model_input(data, known, input_index));
+        LossResult loss = r2s2_loss(pred, data, known, in_array, cfg.loss, global_sizes[step]);
+        loss.total.backward();
+        sums.add_batch(loss, weights);
+      }
+      if (group) allreduce_gradients(*group, trainable_tensors);
+      adam.step(lr);
+      ++info.global_step;
+      sums.allreduce(group.get());
+      const std::vector<double> means = sums.means();
+      info.step_losses.push_back(means);
+      epoch_loss += means[0];
+      const double remaining = static_cast<double>(total_steps - info.global_step) -
+                               static_cast<double>(cfg.epochs - last_epoch) * steps_per_epoch;
+      bar.update(epoch, cfg.epochs, step + 1, steps_per_epoch, means[0], seconds_since(step_start), remaining);
+      if (!std::isfinite(means[0]))
+        throw Error("train: the loss became " + std::to_string(means[0]) + " at epoch " + std::to_string(epoch) +
+                    " step " + std::to_string(step + 1) + " (lower optimizer.lr_start or check the data)");
+    }
+    const std::vector<double> val = validate();
+    EpochRecord rec;
+    rec.epoch = epoch;
+    rec.train_loss = epoch_loss / steps_per_epoch;
+    rec.val_loss = val[0];
+    rec.val_terms.assign(val.begin() + 1, val.end());
+    rec.lr = lr;
+    rec.seconds = seconds_since(epoch_start);
+    info.epochs.push_back(rec);
+    info.epoch = epoch;
+    // Best on validation; without validation frames the latest epoch stands in.
+    const bool better = val_frames.empty() ? true : (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
+    if (better) {
+      info.best_epoch = epoch;
+      info.best_val_loss = val_frames.empty() ? kNaN : val[0];
+    }
+    if (lead) {
+      CheckpointData ck;
+      ck.info = info;
+      ck.model = module_state(*net);
+      ck.optimizer = adam.state();
+      ck.adam_step = adam.steps();
+      save_checkpoint(last_path, ck);
+      if (better) save_checkpoint(best_path, ck);
+      write_metrics_log(opt.out_dir + "/metrics.jsonl", info, steps_per_epoch, cfg.log_every_steps, cfg, total_steps);
+      write_loss_curve(opt.out_dir + "/loss_curve.png", info, steps_per_epoch);
+    }
+    std::ostringstream msg;
+    msg << "epoch " << epoch << "/" << cfg.epochs << ": train " << rec.train_loss << ", val "
+        << (std::isfinite(rec.val_loss) ? std::to_string(rec.val_loss) : std::string("n/a")) << ", lr " << lr << ", "
+        << format_duration(rec.seconds) << (better && !val_frames.empty() ? " (best)" : "");
+    bar.finish_epoch(msg.str());
+    if (group) group->barrier();
+  }
+  if (lead && file_exists(best_path) && info.epoch == cfg.epochs) export_weights(best_path, weights_path);
+  if (group) group->barrier();
+
+  TrainSummary s;
+  s.parameters = info.parameters;
+  s.epochs_completed = info.epoch;
+  s.best_epoch = info.best_epoch;
+  s.best_val_loss = info.best_val_loss;
+  s.epochs = info.epochs;
+  s.step_losses = info.step_losses;
+  s.last_path = last_path;
+  s.best_path = best_path;
+  s.weights_path = file_exists(weights_path) ? weights_path : "";
+  if (talk) std::cerr << "r2s2 train: done in " << format_duration(seconds_since(run_start)) << "; best epoch " << s.best_epoch
+                      << " -> " << best_path << "\n";
+  return s;
+}
+
+}  // namespace r2s2::train
