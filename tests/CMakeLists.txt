@@ -7,8 +7,12 @@ target_compile_definitions(r2s2_core_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SO
 r2s2_warnings(r2s2_core_tests)
 gtest_discover_tests(r2s2_core_tests DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
-foreach(module sim train import)
+foreach(module sim train import scenes)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()
 endforeach()
+
+add_test(NAME consumer_find_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 300)
