@@ -216,7 +216,6 @@ TEST_F(TrainTest, BadRunsAreRejected) {
 }
 
 TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
-  if (!detail::have_core_metrics()) GTEST_SKIP() << "core metrics.h/baselines.h not in this build";
   TrainConfig c = tiny_config();
   c.epochs = 1;
   TrainSummary s = train_model(options("eval_run", c));
@@ -241,9 +240,9 @@ TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
   // Zero-fill leaves the label channels empty: relative L1 of exactly 1 in range-Doppler space.
   constexpr double kTol = 1e-9;
   EXPECT_NEAR(j["methods"]["zero_fill"]["rd_l1"].get<double>(), 1.0, kTol);
-  if (detail::have_core_images()) {
-    EXPECT_TRUE(file_exists(e.out_dir + "/frames/000008_bev_pred.png"));
-  }
+  for (const char* image : {"bev_input", "bev_pred", "bev_label", "rd_pred", "rd_label"})
+    EXPECT_TRUE(file_exists(e.out_dir + "/frames/000008_" + image + ".png")) << image;
+  EXPECT_TRUE(file_exists(s.last_path.substr(0, s.last_path.size() - 7) + "loss_curve.png"));
 }
 
 // The exported weights load in Python with torch.load and drive bench/train/r2s2_model.py to the same output.

@@ -1,33 +1,23 @@
 #include "core_seam.h"
 
-#include "r2s2/core/error.h"
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
-#if __has_include("r2s2/core/baselines.h") && __has_include("r2s2/core/metrics.h")
-#define R2S2_TRAIN_HAVE_METRICS 1
 #include "r2s2/core/baselines.h"
-#include "r2s2/core/metrics.h"
-#else
-#define R2S2_TRAIN_HAVE_METRICS 0
-#endif
-
-#if __has_include("r2s2/core/image.h")
-#define R2S2_TRAIN_HAVE_IMAGES 1
+#include "r2s2/core/beamform.h"
+#include "r2s2/core/bev.h"
+#include "r2s2/core/error.h"
 #include "r2s2/core/image.h"
-#else
-#define R2S2_TRAIN_HAVE_IMAGES 0
-#endif
+#include "r2s2/core/metrics.h"
 
 namespace r2s2::train::detail {
-
-bool have_core_metrics() { return R2S2_TRAIN_HAVE_METRICS != 0; }
-bool have_core_images() { return R2S2_TRAIN_HAVE_IMAGES != 0; }
 
 const std::vector<std::string>& baseline_names() {
   static const std::vector<std::string> names = {"zero_fill", "linear", "cubic", "burg"};
   return names;
 }
 
-#if R2S2_TRAIN_HAVE_METRICS
 void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads) {
   ReconstructionOptions o;
   o.threads = threads;
@@ -40,20 +30,7 @@ SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& labe
   return {m.rd_l1, m.rd_psnr_db, m.bf_l1, m.bf_psnr_db};
 }
 
-Array3<cfloat> beam_space(const Array3<cfloat>& cube, int nfft) { return beamformer_space(cube, nfft); }
-#else
-namespace {
-[[noreturn]] void missing() {
-  throw Error("evaluation needs core's baselines.h and metrics.h, which this build does not have");
-}
-}  // namespace
-void reconstruct_baseline(Array3<cfloat>&, const std::vector<bool>&, const std::string&, int) { missing(); }
-SeamMetrics frame_metrics(const Array3<cfloat>&, const Array3<cfloat>&, const std::vector<int>&, int) { missing(); }
-Array3<cfloat> beam_space(const Array3<cfloat>&, int) { missing(); }
-#endif
-
-#if R2S2_TRAIN_HAVE_IMAGES
-bool write_line_plot(const std::string& path, const std::vector<CurveSeries>& series, const std::string& title,
+void write_line_plot(const std::string& path, const std::vector<CurveSeries>& series, const std::string& title,
                      const std::string& x_label, const std::string& y_label) {
   std::vector<LineSeries> lines;
   for (const auto& s : series) lines.push_back({s.name, s.x, s.y});
@@ -63,10 +40,9 @@ bool write_line_plot(const std::string& path, const std::vector<CurveSeries>& se
   o.y_label = y_label;
   o.log_y = true;
   write_png(path, render_line_plot(lines, o));
-  return true;
 }
 
-bool write_power_map(const std::string& path, const Array2<float>& power, const MapPlot& plot) {
+void write_power_map(const std::string& path, const Array2<float>& power, const MapPlot& plot) {
   HeatmapOptions o;
   o.title = plot.title;
   o.x_label = plot.x_label;
@@ -78,15 +54,40 @@ bool write_power_map(const std::string& path, const Array2<float>& power, const 
   o.dynamic_range_db = plot.dynamic_range_db;
   if (plot.use_max_db) o.max_db = plot.max_db;
   o.input_is_power = true;
+  o.target_width = std::max<int>(240, static_cast<int>(power.cols()) * 2);
+  o.target_height = std::max<int>(240, static_cast<int>(power.rows()) * 2);
   write_png(path, render_heatmap(power, o));
-  return true;
 }
-#else
-bool write_line_plot(const std::string&, const std::vector<CurveSeries>&, const std::string&, const std::string&,
-                     const std::string&) {
-  return false;
+
+BirdsEye birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int nfft) {
+  const Array3<cfloat> bf = channel_fft(ula_rd, nfft);  // (bin, range, Doppler), increasing azimuth
+  const int bins = static_cast<int>(bf.dim(0)), ranges = static_cast<int>(bf.dim(1)), dopplers = static_cast<int>(bf.dim(2));
+  const std::vector<double> sines = fft_sine_axis(radar, bins);
+  std::vector<int> used;
+  std::vector<double> azimuth;
+  for (int k = 0; k < bins; ++k)
+    if (std::abs(sines[k]) <= 1.0) {
+      used.push_back(k);
+      azimuth.push_back(std::asin(sines[k]));
+    }
+  RangeAzimuthMap ra(static_cast<std::size_t>(ranges), used.size(), 0.0f);
+  for (std::size_t a = 0; a < used.size(); ++a)
+    for (int r = 0; r < ranges; ++r) {
+      double s = 0;
+      for (int d = 0; d < dopplers; ++d) s += std::norm(bf(used[a], r, d));
+      ra(r, a) = static_cast<float>(s);
+    }
+  BevOptions o;
+  o.fill = std::numeric_limits<float>::quiet_NaN();
+  const BevImage img = polar_to_cartesian(ra, radar.range_resolution_m(), azimuth, o);
+  return {img.image, img.x_min_m, img.x_max_m, img.y_min_m, img.y_max_m};
 }
-bool write_power_map(const std::string&, const Array2<float>&, const MapPlot&) { return false; }
-#endif
+
+double max_db(const Array2<float>& power) {
+  float m = 0;
+  for (std::size_t i = 0; i < power.size(); ++i)
+    if (std::isfinite(power.data()[i])) m = std::max(m, power.data()[i]);
+  return m > 0 ? 10.0 * std::log10(m) : 0.0;
+}
 
 }  // namespace r2s2::train::detail

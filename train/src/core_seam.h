@@ -1,20 +1,17 @@
 #pragma once
-// The one seam between train and core's evaluation helpers (baselines.h, metrics.h, image.h). Only
-// core_seam.cpp includes those headers, so an API change there touches one file. Builds whose core lacks
-// them still train; evaluation and plots then report what is missing.
+// The one seam between train and core's evaluation and imaging helpers (baselines.h, metrics.h, image.h,
+// beamform.h, bev.h): only core_seam.cpp includes them, so an API change there touches one file.
 #include <string>
 #include <vector>
 
 #include "r2s2/core/array.h"
+#include "r2s2/core/radar_config.h"
 
 namespace r2s2::train::detail {
 
 struct SeamMetrics {
   double rd_l1 = 0, rd_psnr_db = 0, bf_l1 = 0, bf_psnr_db = 0;
 };
-
-bool have_core_metrics();  // baselines.h and metrics.h are in this build
-bool have_core_images();   // image.h is in this build
 
 // Baseline names as metrics.json uses them: zero_fill, linear, cubic, burg.
 const std::vector<std::string>& baseline_names();
@@ -23,25 +20,34 @@ void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, 
 // Paper metrics of one frame (core's reconstruction_metrics).
 SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& label, const std::vector<int>& evaluated,
                           int beam_nfft);
-// Core's beamformer representation (beam bin, range, Doppler), for images.
-Array3<cfloat> beam_space(const Array3<cfloat>& cube, int nfft);
 
 struct CurveSeries {
   std::string name;
   std::vector<double> x, y;
 };
-// Line plot PNG (log y). Returns false (and writes nothing) when image.h is not in this build.
-bool write_line_plot(const std::string& path, const std::vector<CurveSeries>& series, const std::string& title,
+// Line plot PNG with a logarithmic y axis.
+void write_line_plot(const std::string& path, const std::vector<CurveSeries>& series, const std::string& title,
                      const std::string& x_label, const std::string& y_label);
 
 struct MapPlot {
   std::string title, x_label, y_label;
   double x_min = 0, x_max = 1, y_min = 0, y_max = 1;  // outer cell edges in axis units
   double dynamic_range_db = 60;
-  double max_db = 0;       // top of the colour scale; used when use_max_db
-  bool use_max_db = false;
+  double max_db = 0;        // top of the colour scale, used when use_max_db
+  bool use_max_db = false;  // false: the map's own maximum
 };
-// Heat map PNG of linear power (rows drawn top to bottom). Returns false when image.h is missing.
-bool write_power_map(const std::string& path, const Array2<float>& power, const MapPlot& plot);
+// Heat map PNG of linear power; row 0 is drawn at the top. NaN cells are grey.
+void write_power_map(const std::string& path, const Array2<float>& power, const MapPlot& plot);
+
+// Bird's-eye view of a ULA cube (ULA position, range, Doppler): FFT over the channels (nfft bins), power
+// summed over Doppler, resampled onto a Cartesian grid (row 0 farthest). Outside the covered sector: NaN.
+struct BirdsEye {
+  Array2<float> power;
+  double x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // m
+};
+BirdsEye birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int nfft);
+
+// Largest finite value of a power map in dB (0 for an empty map).
+double max_db(const Array2<float>& power);
 
 }  // namespace r2s2::train::detail

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/window.h"
 
@@ -17,19 +18,6 @@ RangeDopplerOptions range_doppler_options(const DataConfig& data) {
   o.compensate_tdm = data.compensate_tdm;
   o.threads = 1;
   return o;
-}
-
-RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const UniformLine& ula) {
-  const std::size_t n = ula.channels.size(), r = rd.dim(1), d = rd.dim(2);
-  RangeDopplerCube out(n, r, d);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int ch = ula.channels[i];
-    if (ch < 0 || static_cast<std::size_t>(ch) >= rd.dim(0))
-      throw Error("ULA channel " + std::to_string(ch) + " is outside the cube's " + std::to_string(rd.dim(0)) +
-                  " virtual channels");
-    std::copy(rd.plane(ch), rd.plane(ch) + r * d, out.plane(i));
-  }
-  return out;
 }
 
 double normalization_divisor(const RangeDopplerCube& cube, const std::vector<bool>& known,
@@ -98,7 +86,7 @@ int FrameSource::range_bins() const { return processor_->range_bins(); }
 int FrameSource::doppler_bins() const { return processor_->doppler_bins(); }
 
 RangeDopplerCube FrameSource::ula_range_doppler(const AdcCube& adc) const {
-  return extract_ula(processor_->process(adc), ula_);
+  return extract_ula(processor_->process(adc), manifest_.radar);
 }
 
 RangeDopplerCube FrameSource::ula_range_doppler(int frame_index) const {

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core_seam.h"
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
@@ -37,55 +38,6 @@ void restrict_to_array(RangeDopplerCube& cube, const Partition& p) {
     if (!p.in_array[c]) std::fill(cube.plane(c), cube.plane(c) + plane, cfloat(0, 0));
 }
 
-// Geometry for bird's-eye images.
-struct Geometry {
-  double range_resolution = 1, wavelength = 1, spacing = 0.5, velocity_resolution = 1;
-};
-
-Geometry geometry_of(const RadarConfig& radar) {
-  Geometry g;
-  g.range_resolution = radar.range_resolution_m();
-  g.wavelength = radar.wavelength_m();
-  g.spacing = radar.azimuth_ula().spacing_m;
-  g.velocity_resolution = radar.velocity_resolution_mps();
-  return g;
-}
-
-// Beamformer power summed over Doppler, Cartesian bird's-eye view (rows: far at the top).
-Array2<float> birds_eye(const RangeDopplerCube& cube, int nfft, const Geometry& g, double& half_width_m) {
-  const Array3<cfloat> bf = beam_space(cube, nfft);  // (bin, range, Doppler)
-  const int bins = static_cast<int>(bf.dim(0)), ranges = static_cast<int>(bf.dim(1));
-  const int dopplers = static_cast<int>(bf.dim(2));
-  Array2<float> ra(static_cast<std::size_t>(ranges), static_cast<std::size_t>(bins), 0.0f);
-  for (int k = 0; k < bins; ++k)
-    for (int r = 0; r < ranges; ++r) {
-      double s = 0;
-      for (int d = 0; d < dopplers; ++d) s += std::norm(bf(k, r, d));
-      ra(r, k) = static_cast<float>(s);
-    }
-  const double max_sin = std::min(1.0, g.wavelength / (2.0 * g.spacing));
-  const double max_range = ranges * g.range_resolution;
-  half_width_m = max_range * max_sin;
-  const int height = ranges, width = std::max(2, static_cast<int>(std::lround(2.0 * height * max_sin)));
-  Array2<float> out(static_cast<std::size_t>(height), static_cast<std::size_t>(width),
-                    std::numeric_limits<float>::quiet_NaN());
-  for (int row = 0; row < height; ++row) {
-    const double y = max_range * (height - row - 0.5) / height;
-    for (int col = 0; col < width; ++col) {
-      const double x = -half_width_m + 2.0 * half_width_m * (col + 0.5) / width;
-      const double r = std::hypot(x, y), sin_az = x / r;
-      if (r >= max_range || std::abs(sin_az) > max_sin) continue;
-      const int rb = std::min(ranges - 1, static_cast<int>(r / g.range_resolution));
-      // docs/conventions.md: bin k of N is sin(az) = -(k - N/2) lambda / (N d).
-      const double f = -sin_az * bins * g.spacing / g.wavelength;
-      int kb = static_cast<int>(std::lround(f + bins / 2));
-      kb = ((kb % bins) + bins) % bins;
-      out(row, col) = ra(rb, kb);
-    }
-  }
-  return out;
-}
-
 // Range-Doppler power summed over the given channels; rows: far range at the top.
 Array2<float> rd_power(const RangeDopplerCube& cube, const std::vector<int>& channels) {
   const std::size_t r = cube.dim(1), d = cube.dim(2);
@@ -96,47 +48,44 @@ Array2<float> rd_power(const RangeDopplerCube& cube, const std::vector<int>& cha
   return out;
 }
 
-double max_db(const Array2<float>& power) {
-  float m = 0;
-  for (std::size_t i = 0; i < power.size(); ++i)
-    if (std::isfinite(power.data()[i])) m = std::max(m, power.data()[i]);
-  return m > 0 ? 10.0 * std::log10(m) : 0.0;
+MapPlot bev_plot(const BirdsEye& b, const std::string& title) {
+  MapPlot p;
+  p.title = title;
+  p.x_label = "x (m)";
+  p.y_label = "y (m)";
+  p.x_min = b.x_min;
+  p.x_max = b.x_max;
+  p.y_min = b.y_min;
+  p.y_max = b.y_max;
+  return p;
 }
 
+// Bird's-eye images of the input array (zeros where not measured), the completed and the label array on
+// one colour scale (the label's peak), and range-Doppler maps of the predicted channels.
 void render_frame(const std::string& prefix, const RangeDopplerCube& input, const RangeDopplerCube& pred,
-                  const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft, const Geometry& g,
-                  const std::string& tag) {
-  double half = 0;
-  const Array2<float> bev_label = birds_eye(label, nfft, g, half);
-  const Array2<float> bev_pred = birds_eye(pred, nfft, g, half);
-  const Array2<float> bev_input = birds_eye(input, nfft, g, half);
-  MapPlot bev;
-  bev.x_label = "x (m)";
-  bev.y_label = "y (m)";
-  bev.x_min = -half;
-  bev.x_max = half;
-  bev.y_min = 0;
-  bev.y_max = static_cast<double>(label.dim(1)) * g.range_resolution;
-  bev.use_max_db = true;
-  bev.max_db = max_db(bev_label);
-  bev.title = tag + " input array";
+                  const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft,
+                  const RadarConfig& radar, const std::string& tag) {
+  const BirdsEye bl = birds_eye(label, radar, nfft), bp = birds_eye(pred, radar, nfft), bi = birds_eye(input, radar, nfft);
+  const double top = max_db(bl.power);
   // The input array has fewer channels: its own peak sets its scale so its shape stays visible.
-  MapPlot bev_in = bev;
-  bev_in.max_db = max_db(bev_input);
-  write_power_map(prefix + "_bev_input.png", bev_input, bev_in);
-  bev.title = tag + " predicted";
-  write_power_map(prefix + "_bev_pred.png", bev_pred, bev);
-  bev.title = tag + " label";
-  write_power_map(prefix + "_bev_label.png", bev_label, bev);
+  write_power_map(prefix + "_bev_input.png", bi.power, bev_plot(bi, tag + " input array"));
+  MapPlot p = bev_plot(bp, tag + " predicted");
+  p.use_max_db = true;
+  p.max_db = top;
+  write_power_map(prefix + "_bev_pred.png", bp.power, p);
+  p = bev_plot(bl, tag + " label");
+  p.use_max_db = true;
+  p.max_db = top;
+  write_power_map(prefix + "_bev_label.png", bl.power, p);
   if (label_channels.empty()) return;
   MapPlot rd;
   rd.x_label = "velocity (m/s)";
   rd.y_label = "range (m)";
-  const double dbins = static_cast<double>(label.dim(2));
-  rd.x_min = -dbins / 2 * g.velocity_resolution - 0.5 * g.velocity_resolution;
-  rd.x_max = rd.x_min + dbins * g.velocity_resolution;
+  const double dv = radar.velocity_resolution_mps(), bins = static_cast<double>(label.dim(2));
+  rd.x_min = radar.velocity_of_bin(0) - 0.5 * dv;
+  rd.x_max = rd.x_min + bins * dv;
   rd.y_min = 0;
-  rd.y_max = bev.y_max;
+  rd.y_max = static_cast<double>(label.dim(1)) * radar.range_resolution_m();
   const Array2<float> rd_label = rd_power(label, label_channels);
   rd.use_max_db = true;
   rd.max_db = max_db(rd_label);
@@ -155,8 +104,6 @@ std::string six(int i) {
 }  // namespace
 
 EvalSummary evaluate(const EvalOptions& opt) {
-  if (!have_core_metrics())
-    throw Error("r2s2 eval: this build's core lacks baselines.h/metrics.h (the evaluation metrics)");
   if (opt.out_dir.empty()) throw Error("eval: no output directory (--out)");
   Reconstructor model(opt.model_path, opt.threads);
   const CheckpointInfo& info = model.info();
@@ -173,12 +120,11 @@ EvalSummary evaluate(const EvalOptions& opt) {
   if (part.kind == TaskKind::Missing && opt.fixed_missing > part.max_missing && !opt.quiet)
     std::cerr << "r2s2 eval: note: " << opt.fixed_missing << " missing channels is beyond the " << part.max_missing
               << " the model was trained with\n";
-  const UniformLine ula = manifest.radar.azimuth_ula();
-  if (static_cast<int>(ula.channels.size()) != part.ula_channels)
-    throw Error(opt.dataset_dir + ": radar '" + manifest.radar.name + "' has a " + std::to_string(ula.channels.size()) +
+  const std::size_t ula_size = manifest.radar.azimuth_ula().channels.size();
+  if (static_cast<int>(ula_size) != part.ula_channels)
+    throw Error(opt.dataset_dir + ": radar '" + manifest.radar.name + "' has a " + std::to_string(ula_size) +
                 "-channel ULA; the model was trained on " + std::to_string(part.ula_channels));
   const RangeDopplerProcessor processor(manifest.radar, range_doppler_options(info.config.data));
-  const Geometry geo = geometry_of(manifest.radar);
   make_directories(opt.out_dir);
   if (opt.image_frames > 0) make_directories(opt.out_dir + "/frames");
 
@@ -196,7 +142,8 @@ EvalSummary evaluate(const EvalOptions& opt) {
     std::vector<std::vector<bool>> known(n);
     parallel_for(n, opt.threads, [&](std::size_t a, std::size_t b) {
       for (std::size_t i = a; i < b; ++i) {
-        labels[i] = extract_ula(processor.process(read_dataset_frame(opt.dataset_dir, manifest, frames[start + i])), ula);
+        labels[i] = extract_ula(processor.process(read_dataset_frame(opt.dataset_dir, manifest, frames[start + i])),
+                                manifest.radar);
         restrict_to_array(labels[i], part);
         known[i] = part.known_mask(mask_seed(info.config.seed, -1, frames[start + i]), opt.fixed_missing);
       }
@@ -220,11 +167,11 @@ EvalSummary evaluate(const EvalOptions& opt) {
         sums[k].bf_l1 += m[k].bf_l1;
         sums[k].bf_psnr_db += m[k].bf_psnr_db;
       }
-      if (rendered < opt.image_frames && have_core_images()) {
+      if (rendered < opt.image_frames) {
         RangeDopplerCube input = labels[i];
         reconstruct_baseline(input, known[i], "zero_fill", opt.threads);
         render_frame(opt.out_dir + "/frames/" + six(frames[start + i]), input, preds[i], labels[i], evaluated,
-                     std::max(64, part.ula_channels), geo, "frame " + std::to_string(frames[start + i]));
+                     std::max(64, part.ula_channels), manifest.radar, "frame " + std::to_string(frames[start + i]));
         ++rendered;
       }
     }
@@ -283,7 +230,6 @@ InferSummary infer(const InferOptions& opt) {
     inputs.push_back(opt.input_path);
   }
   make_directories(opt.out_dir);
-  const Geometry geo = geometry_of(radar);
   InferSummary s;
   for (const auto& in : inputs) {
     InferFrame f;
@@ -315,22 +261,13 @@ InferSummary infer(const InferOptions& opt) {
     const std::string stem = fs::path(in).stem().stem().string();
     f.output = opt.out_dir + "/" + stem + ".rd.npy";
     write_cube_npy(f.output, full);
-    if (opt.images && have_core_images() && have_core_metrics()) {
+    if (opt.images) {
       RangeDopplerCube input = rd;
       for (int c = 0; c < part.ula_channels; ++c)
         if (!known[c]) std::fill(input.plane(c), input.plane(c) + rd.dim(1) * rd.dim(2), cfloat(0, 0));
-      double half = 0;
-      MapPlot bev;
-      bev.x_label = "x (m)";
-      bev.y_label = "y (m)";
-      bev.y_max = static_cast<double>(rd.dim(1)) * geo.range_resolution;
-      const Array2<float> a = birds_eye(input, opt.beam_nfft, geo, half), b = birds_eye(full, opt.beam_nfft, geo, half);
-      bev.x_min = -half;
-      bev.x_max = half;
-      bev.title = stem + " input array";
-      write_power_map(opt.out_dir + "/" + stem + "_bev_input.png", a, bev);
-      bev.title = stem + " completed array";
-      write_power_map(opt.out_dir + "/" + stem + "_bev_pred.png", b, bev);
+      const BirdsEye a = birds_eye(input, radar, opt.beam_nfft), b = birds_eye(full, radar, opt.beam_nfft);
+      write_power_map(opt.out_dir + "/" + stem + "_bev_input.png", a.power, bev_plot(a, stem + " input array"));
+      write_power_map(opt.out_dir + "/" + stem + "_bev_pred.png", b.power, bev_plot(b, stem + " completed array"));
     }
     s.frames.push_back(f);
   }

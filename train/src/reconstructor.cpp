@@ -1,8 +1,11 @@
 #include "r2s2/train/reconstructor.h"
 
+#include <algorithm>
+
 #include "checkpoint_io.h"
 #include "loss.h"
 #include "model.h"
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/train/data.h"
@@ -52,7 +55,7 @@ std::vector<bool> Reconstructor::default_known() const {
 }
 
 RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc) const {
-  return extract_ula(impl_->processor->process(adc), impl_->ula);
+  return extract_ula(impl_->processor->process(adc), impl_->info.radar);
 }
 
 RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const {
@@ -61,7 +64,11 @@ RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const Rada
   if (static_cast<int>(ula.channels.size()) != ula_channels())
     throw Error("radar '" + radar.name + "' has a " + std::to_string(ula.channels.size()) +
                 "-channel azimuth ULA; the model was trained on " + std::to_string(ula_channels()));
-  return extract_ula(p.process(adc), ula);
+  return extract_ula(p.process(adc), radar);
+}
+
+ChannelCompleter Reconstructor::completer() const {
+  return [this](Array3<cfloat>& ula_rd, const std::vector<bool>& known) { ula_rd = reconstruct(ula_rd, known); };
 }
 
 RangeDopplerCube Reconstructor::reconstruct(const RangeDopplerCube& ula_rd, const std::vector<bool>& known) const {

@@ -32,9 +32,6 @@ namespace r2s2::train {
 // The range-Doppler options a DataConfig stands for (threads = 1: the loader parallelises over frames).
 RangeDopplerOptions range_doppler_options(const DataConfig& data);
 
-// (ULA position, range, Doppler): the ULA channels of a full virtual-array RD cube, in ULA order.
-RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const UniformLine& ula);
-
 struct NormalizationSpec {
   NormalizationMode mode = NormalizationMode::InputRms;
   double scale = 1.0;  // fixed mode: the divisor

@@ -7,6 +7,7 @@
 
 #include "r2s2/core/array.h"
 #include "r2s2/core/radar_config.h"
+#include "r2s2/core/resolution.h"
 #include "r2s2/train/checkpoint.h"
 
 namespace r2s2::train {
@@ -37,6 +38,9 @@ class Reconstructor {
   // Several frames at once (one forward pass); all cubes must share a shape.
   std::vector<RangeDopplerCube> reconstruct(const std::vector<RangeDopplerCube>& ula_rd,
                                             const std::vector<std::vector<bool>>& known) const;
+  // This model as core's ChannelCompleter (measure_angular_resolution): cube completed in place. The
+  // Reconstructor must outlive it.
+  ChannelCompleter completer() const;
 
  private:
   struct Impl;
