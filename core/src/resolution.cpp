@@ -268,11 +268,11 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
         }
       });
       if (model) {
-        // The model runs one frame at a time; it parallelises internally.
+        // The model gets all trials of this separation in one call (it batches and parallelises internally).
+        model(ula_rds, known);
         for (int t = 0; t < o.trials; ++t) {
-          model(ula_rds[t], known);
           std::vector<cfloat> completed(n);
-          for (int c = 0; c < n; ++c) completed[c] = ula_rds[t](c, rb, db);  // contract: known channels untouched
+          for (int c = 0; c < n; ++c) completed[c] = ula_rds[t](c, rb, db);
           hits[t][4] = resolved_in_spectrum(spectrum_of(completed, o.spectrum_bins, d_over_lambda), truth[t].first,
                                             truth[t].second, o.dip_db);
         }

@@ -56,11 +56,12 @@ TEST(Resolution, ModelHookSeesOnlyInputChannels) {
   o.max_separation_deg = 14;
   // A "model" that cannot see the label must only get zeros in the channels it fills.
   bool saw_label = false;
-  ChannelCompleter zero_check = [&](Array3<cfloat>& rd, const std::vector<bool>& known) {
-    for (std::size_t c = 0; c < rd.dim(0); ++c)
-      if (!known[c])
-        for (std::size_t i = 0; i < rd.dim(1) * rd.dim(2); ++i)
-          if (rd.plane(c)[i] != cfloat(0, 0)) saw_label = true;
+  ChannelCompleter zero_check = [&](std::vector<Array3<cfloat>>& cubes, const std::vector<bool>& known) {
+    for (const auto& rd : cubes)
+      for (std::size_t c = 0; c < rd.dim(0); ++c)
+        if (!known[c])
+          for (std::size_t i = 0; i < rd.dim(1) * rd.dim(2); ++i)
+            if (rd.plane(c)[i] != cfloat(0, 0)) saw_label = true;
   };
   ResolutionSummary s = measure_angular_resolution(cfg, o, zero_check, "zeros");
   EXPECT_FALSE(saw_label);

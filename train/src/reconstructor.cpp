@@ -68,7 +68,16 @@ RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const Rada
 }
 
 ChannelCompleter Reconstructor::completer() const {
-  return [this](Array3<cfloat>& ula_rd, const std::vector<bool>& known) { ula_rd = reconstruct(ula_rd, known); };
+  return [this](std::vector<Array3<cfloat>>& cubes, const std::vector<bool>& known) {
+    // Batches of 16 frames: one forward pass each, bounded memory.
+    constexpr std::size_t kBatch = 16;
+    for (std::size_t i = 0; i < cubes.size(); i += kBatch) {
+      const std::size_t end = std::min(cubes.size(), i + kBatch);
+      std::vector<RangeDopplerCube> chunk(cubes.begin() + static_cast<long>(i), cubes.begin() + static_cast<long>(end));
+      std::vector<RangeDopplerCube> done = reconstruct(chunk, std::vector<std::vector<bool>>(chunk.size(), known));
+      for (std::size_t j = 0; j < done.size(); ++j) cubes[i + j] = std::move(done[j]);
+    }
+  };
 }
 
 RangeDopplerCube Reconstructor::reconstruct(const RangeDopplerCube& ula_rd, const std::vector<bool>& known) const {

@@ -18,9 +18,9 @@
 
 namespace r2s2 {
 
-// Completes a ULA range-Doppler cube in place: (ULA channel, range, Doppler), channels with known[c] false
-// are to be filled. Used for the learned model (and any external method).
-using ChannelCompleter = std::function<void(Array3<cfloat>& ula_rd, const std::vector<bool>& known)>;
+// Completes ULA range-Doppler cubes in place, several frames per call so a model can batch them: each cube is
+// (ULA channel, range, Doppler); channels with known[c] false are to be filled, known ones left untouched.
+using ChannelCompleter = std::function<void(std::vector<Array3<cfloat>>& ula_rds, const std::vector<bool>& known)>;
 
 struct ResolutionOptions {
   std::vector<double> snr_db = {10, 20, 30};   // dB, per-channel SNR of each target in its range-Doppler cell
