@@ -53,12 +53,13 @@ class ChannelAttention(nn.Module):
 
 
 class R2S2Net(nn.Module):
-    def __init__(self, ula_channels, input_positions, width=26, depth=3, embed_dim=16, heads=2, leaky_slope=0.2):
+    def __init__(self, ula_channels, input_positions, width=16, depth=4, embed_dim=8, heads=2, leaky_slope=0.2,
+                 max_width=128):
         super().__init__()
         self.n, self.depth, self.e = ula_channels, depth, embed_dim
         self.register_buffer("input_index", torch.tensor(list(input_positions)), persistent=False)
         cin = len(input_positions)
-        widths = [width << lvl for lvl in range(depth + 1)]
+        widths = [min(width << lvl, max_width) if max_width > 0 else width << lvl for lvl in range(depth + 1)]
         self.embed = nn.Conv2d(2, embed_dim, 3, padding=1)
         self.pos_in = nn.Parameter(torch.randn(ula_channels, embed_dim) * 0.1)
         self.attn_in = ChannelAttention(embed_dim, heads)
@@ -94,3 +95,49 @@ class R2S2Net(nn.Module):
         y = self.attn_out(y)
         out = self.outc(y.reshape(b * self.n, self.e, rp, dp)).view(b, self.n, 2, rp, dp)
         return out[..., :r, :d]
+
+
+# ---- the loss of train/src/loss.h (paper eq. 4-13), for the benchmark's training step ----------------------
+
+def _smooth_l1(u, beta):
+    a = u.abs()
+    return torch.where(a < beta, 0.5 * a * a / beta, a - 0.5 * beta)
+
+
+def r2s2_loss(pred, label, known, in_array, weights=(1, 1, 0.1, 1, 1, 0.1), beta=0.5, nfft=0, denominator=None):
+    """pred, label: (B, N, 2, R, D); known: (B, N); in_array: (N). Same definitions as train/src/loss.h."""
+    b, n = pred.shape[0], pred.shape[1]
+    p = torch.complex(pred[:, :, 0], pred[:, :, 1])
+    l = torch.complex(label[:, :, 0], label[:, :, 1])
+    lw = (1 - known) * in_array.view(1, -1)
+
+    def over_channels(v):
+        return (v * lw).sum(1) / lw.sum(1).clamp_min(1.0)
+
+    total = torch.zeros(b)
+    w = weights
+    if w[0] > 0:
+        total = total + w[0] * over_channels((p - l).abs().square().mean((2, 3)))
+    if w[1] > 0:
+        total = total + w[1] * over_channels(_smooth_l1(p.abs() - l.abs(), beta).mean((2, 3)))
+    if w[2] > 0:
+        m = p.abs()
+        tv = (m[:, :, 1:] - m[:, :, :-1]).abs().mean((2, 3)) + (m[:, :, :, 1:] - m[:, :, :, :-1]).abs().mean((2, 3))
+        total = total + w[2] * over_channels(tv)
+    if w[3] > 0 or w[4] > 0 or w[5] > 0:
+        k = known.view(b, n, 1, 1)
+        a = in_array.view(1, n, 1, 1)
+        asm = (k * l + (1 - k) * p) * a
+        size = nfft if nfft > 0 else n
+        scale = 1.0 / math.sqrt(max(1.0, float(in_array.sum())))
+        pbf = torch.fft.fftshift(torch.fft.fft(asm, size, 1) * scale, dim=1)
+        lbf = torch.fft.fftshift(torch.fft.fft(l * a, size, 1) * scale, dim=1)
+        if w[3] > 0:
+            total = total + w[3] * (pbf - lbf).abs().square().mean((1, 2, 3))
+        if w[4] > 0:
+            total = total + w[4] * _smooth_l1(pbf.abs() - lbf.abs(), beta).mean((1, 2, 3))
+        if w[5] > 0:
+            m = pbf.abs()
+            tv = (m[:, 1:] - m[:, :-1]).abs().mean((1, 2, 3)) + (m[:, :, 1:] - m[:, :, :-1]).abs().mean((1, 2, 3))
+            total = total + w[5] * tv
+    return total.sum() / (denominator if denominator else b)

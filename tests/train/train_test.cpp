@@ -283,7 +283,7 @@ TEST_F(TrainTest, ExportedWeightsLoadInPyTorch) {
                            "sd = torch.load('" << s.weights_path << "')\n"
                            "assert isinstance(sd, dict) and all(torch.is_tensor(v) for v in sd.values())\n"
                            "assert sum(v.numel() for v in sd.values()) == " << s.parameters << "\n"
-                           "net = R2S2Net(ula_channels=16, input_positions=[6, 7, 8, 9], width=4, depth=1, embed_dim=4, heads=1)\n"
+                           "net = R2S2Net(ula_channels=16, input_positions=[6, 7, 8, 9], width=4, depth=1, embed_dim=4, heads=1, max_width=128)\n"
                            "net.load_state_dict(sd)\n"
                            "net.eval()\n"
                            "x = torch.from_numpy(numpy.load('" << o.out_dir << "/x.npy'))\n"
@@ -293,6 +293,54 @@ TEST_F(TrainTest, ExportedWeightsLoadInPyTorch) {
                            "print('max abs difference', err)\n"
                            "sys.exit(0 if err < 1e-4 else 1)\n";
   EXPECT_EQ(std::system((python + " " + script).c_str()), 0);
+}
+
+}  // namespace
+}  // namespace r2s2::train
+
+namespace r2s2::train {
+namespace {
+
+TEST_F(TrainTest, InferCompletesFramesAndFindsDeadChannels) {
+  TrainConfig c = tiny_config();
+  c.epochs = 1;
+  c.task.kind = TaskKind::Missing;
+  c.task.max_missing = 3;
+  TrainSummary s = train_model(options("infer_run", c));
+  const std::string in_dir = test::temp_dir("infer_in");
+  const DatasetManifest m = load_dataset_manifest(data_);
+  AdcCube adc = read_dataset_frame(data_, m, 9);
+  // Kill ULA position 5: zero its virtual channel in the ADC cube.
+  const int dead = radar_.azimuth_ula().channels[5];
+  for (std::size_t l = 0; l < adc.dim(1); ++l)
+    for (std::size_t k = 0; k < adc.dim(2); ++k) adc(dead, l, k) = cfloat(0, 0);
+  write_cube_npy(in_dir + "/frame.npy", adc);
+  InferOptions o;
+  o.model_path = s.best_path;
+  o.input_path = in_dir + "/frame.npy";
+  o.out_dir = test::temp_dir("infer_out");
+  o.threads = 1;
+  const InferSummary r = infer(o);
+  ASSERT_EQ(r.frames.size(), 1u);
+  EXPECT_GT(r.frames[0].reconstruction_ms, 0);
+  const Array3<cfloat> out = read_cube_npy(o.out_dir + "/frame.rd.npy");
+  Reconstructor rec(s.best_path, 1);
+  const RangeDopplerCube rd = rec.ula_range_doppler(adc);
+  ASSERT_EQ(out.dim(0), 16u);
+  ASSERT_EQ(out.dim(1), rd.dim(1));
+  double filled = 0;
+  for (std::size_t i = 0; i < rd.dim(1) * rd.dim(2); ++i) {
+    for (int ch : {0, 4, 6, 15}) ASSERT_EQ(out.plane(ch)[i], rd.plane(ch)[i]);  // live channels pass through
+    filled += std::abs(out.plane(5)[i]);
+  }
+  EXPECT_GT(filled, 0);  // the dead channel was predicted
+  EXPECT_TRUE(file_exists(o.out_dir + "/frame_bev_input.png"));
+  EXPECT_TRUE(file_exists(o.out_dir + "/frame_bev_pred.png"));
+  // An intact frame gives the missing-task model nothing to fill unless told.
+  o.input_path = dataset_frame_path(data_, 9);
+  EXPECT_THROW(infer(o), Error);
+  o.missing = {0, 15};
+  EXPECT_EQ(infer(o).frames.size(), 1u);
 }
 
 }  // namespace

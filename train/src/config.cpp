@@ -76,11 +76,13 @@ void read_task(ObjectReader r, TaskConfig& t) {
 
 void read_model(ObjectReader r, ModelConfig& m) {
   m.width = r.get_or<int>("width", m.width);
+  m.max_width = r.get_or<int>("max_width", m.max_width);
   m.depth = r.get_or<int>("depth", m.depth);
   m.embed_dim = r.get_or<int>("embed_dim", m.embed_dim);
   m.heads = r.get_or<int>("heads", m.heads);
   m.leaky_slope = r.get_or<double>("leaky_slope", m.leaky_slope);
   if (m.width < 1 || m.width > 1024) r.fail("width", "must be in 1..1024");
+  if (m.max_width < 0 || m.max_width > 4096) r.fail("max_width", "must be in 0..4096 (0 = no cap)");
   if (m.depth < 0 || m.depth > 6) r.fail("depth", "must be in 0..6");
   if (m.embed_dim < 1 || m.embed_dim > 256) r.fail("embed_dim", "must be in 1..256");
   if (m.heads < 1 || m.embed_dim % m.heads != 0) r.fail("heads", "must be positive and divide embed_dim");
@@ -206,7 +208,7 @@ std::string train_config_to_json(const TrainConfig& c) {
     t["label_channels"] = c.task.label_channels;
   }
   j["task"] = t;
-  j["model"] = {{"width", c.model.width}, {"depth", c.model.depth}, {"embed_dim", c.model.embed_dim},
+  j["model"] = {{"width", c.model.width}, {"max_width", c.model.max_width}, {"depth", c.model.depth}, {"embed_dim", c.model.embed_dim},
                 {"heads", c.model.heads}, {"leaky_slope", c.model.leaky_slope}};
   j["loss"] = {{"rd_rec", c.loss.rd_rec}, {"rd_energy", c.loss.rd_energy}, {"rd_tv", c.loss.rd_tv},
                {"bf_rec", c.loss.bf_rec}, {"bf_energy", c.loss.bf_energy}, {"bf_tv", c.loss.bf_tv},

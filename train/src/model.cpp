@@ -1,5 +1,6 @@
 #include "model.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "r2s2/core/error.h"
@@ -48,7 +49,8 @@ R2S2NetImpl::R2S2NetImpl(const ModelSpec& spec) : spec_(spec) {
   pos_in = register_parameter("pos_in", torch::randn({n, e}) * 0.1);
   attn_in = register_module("attn_in", ChannelAttention(e, c.heads));
   std::vector<int> width;
-  for (int lvl = 0; lvl <= c.depth; ++lvl) width.push_back(c.width << lvl);
+  for (int lvl = 0; lvl <= c.depth; ++lvl)
+    width.push_back(c.max_width > 0 ? std::min(c.width << lvl, c.max_width) : c.width << lvl);
   enc = register_module("enc", torch::nn::ModuleList());
   up = register_module("up", torch::nn::ModuleList());
   dec = register_module("dec", torch::nn::ModuleList());

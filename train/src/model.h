@@ -9,7 +9,8 @@
 //      E x R x D embedded map; Q, K, V are 1x1 convs; logits are the per-cell scaled dot products averaged
 //      over the cells; the Cin x Cin weights mix the channels' maps (residual).
 //   3. U-Net on the (Cin * E)-channel image: per level two 3x3 conv + instance norm + leaky ReLU, 2x2
-//      average pooling down, 3x3 stride-2 transposed conv up, skip concatenation; width doubles per level.
+//      average pooling down, 3x3 stride-2 transposed conv up, skip concatenation; width doubles per level up
+//      to max_width (parameters sit in the narrow deep levels, compute in the wide shallow ones).
 //   4. Head: 1x1 conv to N x E, plus the output position embedding, a second channel self-attention over
 //      the N output tokens, and a shared 1x1 conv E -> 2 per token.
 // R and D are zero-padded to multiples of 2^depth inside forward() and cropped back.

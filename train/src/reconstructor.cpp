@@ -106,7 +106,7 @@ std::vector<RangeDopplerCube> Reconstructor::reconstruct(const std::vector<Range
                       "'; the known channels must be exactly its inputs");
     fill_batch_slot(b, i, cubes[i], known[i], normalization_divisor(cubes[i], known[i], info().normalization), i);
   }
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;  // no autograd bookkeeping at all
   auto data = batch_data(b), kn = batch_known(b);
   auto pred = impl_->net->forward(model_input(data, kn, impl_->input_index)).contiguous();
   auto acc = pred.accessor<float, 5>();

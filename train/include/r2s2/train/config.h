@@ -28,9 +28,10 @@ struct TaskConfig {
 };
 
 struct ModelConfig {
-  int width = 26;            // conv channels at the top U-Net level (doubling per level); default 26 (~1.4M params)
-  int depth = 3;             // number of 2x2 average-pooling steps (levels - 1); default 3
-  int embed_dim = 16;        // features per antenna-channel token (position embedding, attention); default 16
+  int width = 16;            // conv channels at the top U-Net level, doubling per level; default 16 (~1.4M params)
+  int max_width = 128;       // cap on the channels of any level (0 = no cap); default 128
+  int depth = 4;             // number of 2x2 average-pooling steps (levels - 1); default 4
+  int embed_dim = 8;         // features per antenna-channel token (position embedding, attention); default 8
   int heads = 2;             // attention heads; must divide embed_dim; default 2
   double leaky_slope = 0.2;  // negative slope of the leaky ReLUs; default 0.2
 };
