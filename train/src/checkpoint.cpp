@@ -16,7 +16,7 @@ using json = nlohmann::json;
 namespace {
 
 constexpr int kCheckpointVersion = 1;
-constexpr int kStepColumns = 7;  // total + six terms
+constexpr int kStepColumns = 8;  // total, six terms, learning rate
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 double number_from(const json& v) {
@@ -41,7 +41,7 @@ std::string meta_to_json(const CheckpointInfo& info) {
     for (double t : e.val_terms) terms.push_back(number_or_null(t));
     epochs.push_back({{"epoch", e.epoch}, {"train_loss", number_or_null(e.train_loss)},
                       {"val_loss", number_or_null(e.val_loss)}, {"lr", e.lr}, {"seconds", e.seconds},
-                      {"val_terms", terms}});
+                      {"val_terms", terms}, {"best", e.best}});
   }
   j["epochs"] = epochs;
   return j.dump();
@@ -69,6 +69,7 @@ void meta_from_json(const std::string& text, const std::string& source, Checkpoi
       r.lr = e.at("lr").get<double>();
       r.seconds = e.at("seconds").get<double>();
       for (const auto& t : e.at("val_terms")) r.val_terms.push_back(number_from(t));
+      r.best = e.at("best").get<bool>();
       info.epochs.push_back(r);
     }
   } catch (const json::exception& e) {

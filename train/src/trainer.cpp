@@ -85,8 +85,7 @@ std::array<double, kLossTerms> loss_weights(const LossConfig& l) {
   return {l.rd_rec, l.rd_energy, l.rd_tv, l.bf_rec, l.bf_energy, l.bf_tv};
 }
 
-void write_metrics_log(const std::string& path, const CheckpointInfo& info, int steps_per_epoch, int log_every,
-                       const TrainConfig& cfg, std::int64_t total_steps) {
+void write_metrics_log(const std::string& path, const CheckpointInfo& info, int steps_per_epoch, int log_every) {
   std::ostringstream out;
   std::size_t step_index = 0;
   for (const auto& e : info.epochs) {
@@ -94,13 +93,12 @@ void write_metrics_log(const std::string& path, const CheckpointInfo& info, int 
       if (s % log_every != 0 && s != steps_per_epoch) continue;
       const auto& v = info.step_losses[step_index];
       nlohmann::json j = {{"type", "step"}, {"epoch", e.epoch}, {"step", s},
-                          {"global_step", step_index + 1}, {"loss", v[0]},
-                          {"lr", cosine_lr(cfg.optimizer, static_cast<std::int64_t>(step_index), total_steps)}};
+                          {"global_step", step_index + 1}, {"loss", v[0]}, {"lr", v[1 + kLossTerms]}};
       for (int k = 0; k < kLossTerms; ++k) j[kLossTermNames[k]] = v[1 + k];
       out << j.dump() << "\n";
     }
     nlohmann::json j = {{"type", "epoch"}, {"epoch", e.epoch}, {"train_loss", e.train_loss},
-                        {"lr", e.lr}, {"seconds", e.seconds}, {"best", e.epoch == info.best_epoch}};
+                        {"lr", e.lr}, {"seconds", e.seconds}, {"best", e.best}};
     j["val_loss"] = std::isfinite(e.val_loss) ? nlohmann::json(e.val_loss) : nlohmann::json(nullptr);
     for (int k = 0; k < kLossTerms && k < static_cast<int>(e.val_terms.size()); ++k)
       j[std::string("val_") + kLossTermNames[k]] =
@@ -354,7 +352,8 @@ TrainSummary train_model(const TrainOptions& opt) {
       adam.step(lr);
       ++info.global_step;
       sums.allreduce(group.get());
-      const std::vector<double> means = sums.means();
+      std::vector<double> means = sums.means();
+      means.push_back(lr);
       info.step_losses.push_back(means);
       epoch_loss += means[0];
       const double remaining = static_cast<double>(total_steps - info.global_step) -
@@ -372,10 +371,11 @@ TrainSummary train_model(const TrainOptions& opt) {
     rec.val_terms.assign(val.begin() + 1, val.end());
     rec.lr = lr;
     rec.seconds = seconds_since(epoch_start);
-    info.epochs.push_back(rec);
     info.epoch = epoch;
     // Best on validation; without validation frames the latest epoch stands in.
     const bool better = val_frames.empty() ? true : (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
+    rec.best = better;
+    info.epochs.push_back(rec);
     if (better) {
       info.best_epoch = epoch;
       info.best_val_loss = val_frames.empty() ? kNaN : val[0];
@@ -388,7 +388,7 @@ TrainSummary train_model(const TrainOptions& opt) {
       ck.adam_step = adam.steps();
       save_checkpoint(last_path, ck);
       if (better) save_checkpoint(best_path, ck);
-      write_metrics_log(opt.out_dir + "/metrics.jsonl", info, steps_per_epoch, cfg.log_every_steps, cfg, total_steps);
+      write_metrics_log(opt.out_dir + "/metrics.jsonl", info, steps_per_epoch, cfg.log_every_steps);
       write_loss_curve(opt.out_dir + "/loss_curve.png", info, steps_per_epoch);
     }
     std::ostringstream msg;

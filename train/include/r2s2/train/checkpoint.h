@@ -5,7 +5,7 @@
 //   {"format": "r2s2-checkpoint", "version": 1,
 //    "config": TRAIN.json text (resolved), "meta": JSON text (radar, ULA size, normalisation, epoch, step,
 //    best validation loss, per-epoch records), "model": {name: tensor}, "optimizer": {name: tensor},
-//    "adam_step": int, "step_losses": float64 tensor (steps, 7) = total and the six loss terms}
+//    "adam_step": int, "step_losses": float64 tensor (steps, 8) = total, the six loss terms, learning rate}
 // Exported weights are just {name: tensor} of the model; Python loads either with torch.load (see
 // docs/training.md for the snippet and bench/train/r2s2_model.py for the matching PyTorch module).
 #include <cstdint>
@@ -26,6 +26,7 @@ struct EpochRecord {
   double lr = 0;              // learning rate of the epoch's last step
   double seconds = 0;         // wall time of the epoch (training and validation)
   std::vector<double> val_terms;  // the six unweighted loss terms on validation (rd_rec ... bf_tv)
+  bool best = false;              // best validation loss so far when the epoch ended
 };
 
 struct CheckpointInfo {
@@ -40,7 +41,7 @@ struct CheckpointInfo {
   int best_epoch = 0;
   std::int64_t parameters = 0;
   std::vector<EpochRecord> epochs;
-  std::vector<std::vector<double>> step_losses;  // per step: total, then the six terms
+  std::vector<std::vector<double>> step_losses;  // per step: total, the six terms, learning rate
 };
 
 // Reads everything but the tensors. Throws r2s2::Error naming the file on a malformed checkpoint.

@@ -35,7 +35,7 @@ struct TrainSummary {
   int best_epoch = 0;
   double best_val_loss = 0;       // NaN without validation frames
   std::vector<EpochRecord> epochs;
-  std::vector<std::vector<double>> step_losses;  // per step: total and six terms (whole run, resumed included)
+  std::vector<std::vector<double>> step_losses;  // per step: total, six terms, lr (whole run, resumed included)
   std::string last_path, best_path, weights_path;
 };
 
