@@ -1,6 +1,9 @@
 #pragma once
 // Small analytic datasets for the trainer tests: frames of ideal point targets (tests/core/test_util.h),
 // written with core's dataset API. Never the simulator.
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -21,11 +24,23 @@ inline RadarConfig tiny_radar(int samples = 32, int chirps = 16) {
   return r;
 }
 
-// A fresh temporary directory, removed first if it exists.
+// A fresh temporary directory private to this process (ctest runs tests in parallel processes), removed
+// at exit unless R2S2_KEEP_TEST_OUTPUT is set.
 inline std::string temp_dir(const std::string& name) {
-  const std::string dir = (std::filesystem::temp_directory_path() / ("r2s2_train_" + name)).string();
+  struct Cleanup {
+    std::vector<std::string> dirs;
+    ~Cleanup() {
+      if (std::getenv("R2S2_KEEP_TEST_OUTPUT")) return;
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  };
+  static Cleanup cleanup;
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("r2s2_train_" + std::to_string(::getpid()) + "_" + name)).string();
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  cleanup.dirs.push_back(dir);
   return dir;
 }
 
