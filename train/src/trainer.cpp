@@ -176,6 +176,8 @@ TrainSummary train_model(const TrainOptions& opt) {
   const bool lead = rank == 0 || opt.every_rank_writes;
   const bool talk = rank == 0 && !opt.quiet;
   if (opt.out_dir.empty()) throw Error("train: no output directory (--out)");
+  if (opt.resume && !opt.init_checkpoint.empty())
+    throw Error("train: --resume continues a run from its own last.pt; it cannot be combined with --init");
   make_directories(opt.out_dir);
   const std::string last_path = opt.out_dir + "/last.pt", best_path = opt.out_dir + "/best.pt";
   const std::string weights_path = opt.out_dir + "/weights.pt";
