@@ -1,5 +1,7 @@
 // `r2s2 demo`: the README's main job on built-in defaults. It runs each available stage at small scale and
 // writes DIR/report.html linking every image and table.
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -8,6 +10,11 @@
 #include "r2s2/core/pipeline.h"
 #include "r2s2/core/point_targets.h"
 #include "r2s2/core/report.h"
+#include "r2s2/core/resolution.h"
+#include "r2s2/sim/procedural_dataset.h"
+#include "r2s2/train/evaluate.h"
+#include "r2s2/train/reconstructor.h"
+#include "r2s2/train/trainer.h"
 
 namespace r2s2::tools {
 namespace {
@@ -17,6 +24,22 @@ struct DemoArgs {
   int threads = 0;
   bool quick = false;  // smallest scale, for the report test
 };
+
+// The main job's scale: default (under 10 minutes on 2 cores) and --quick (the report test).
+struct DemoScale {
+  int scenes, frames_per_scene, epochs, trials;
+  double min_sep_deg, max_sep_deg, step_deg;
+  std::vector<double> snr_db;
+};
+
+DemoScale scale_for(bool quick) {
+  if (quick) return {2, 2, 1, 3, 6.0, 30.0, 8.0, {30.0}};
+  return {8, 6, 12, 20, 1.5, 30.0, 1.5, {30.0}};
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 std::string fmt(double v, int digits = 2) {
   char buf[64];
@@ -53,6 +76,118 @@ void point_target_stage(const DemoArgs& a, HtmlReport& report) {
   std::cout << "demo: point targets -> " << f.detections.size() << " detections\n";
 }
 
+std::string rel(const std::string& path, const std::string& base) {
+  return std::filesystem::relative(path, base).string();
+}
+
+void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vector<std::string>>& timings) {
+  const DemoScale sc = scale_for(a.quick);
+  const int threads = resolve_threads(a.threads);
+  const RadarConfig radar = load_radar_config(a.radar);
+
+  // 1. Procedural scenes simulated into a dataset (split by scene).
+  auto t0 = std::chrono::steady_clock::now();
+  sim::ProceduralDatasetJob job;
+  job.scenes = sc.scenes;
+  job.frames_per_scene = sc.frames_per_scene;
+  job.radar = radar;
+  job.out_dir = a.out + "/dataset";
+  job.seed = 1;
+  job.validation_fraction = 0.25;
+  job.threads = threads;
+  const sim::ProceduralDatasetSummary ds = sim::build_procedural_dataset(job);
+  timings.push_back({"scenes + simulation", fmt(seconds_since(t0), 1)});
+  std::cout << "demo: dataset of " << ds.frames_written + ds.frames_skipped << " frames\n";
+  const DatasetManifest manifest = load_dataset_manifest(job.out_dir);
+  report.heading("Synthetic dataset");
+  report.paragraph(std::to_string(sc.scenes) + " procedural scenes (urban and highway), " + std::to_string(sc.frames_per_scene) +
+                   " frames each, simulated by the Embree ray tracer for radar " + radar.name + "; " +
+                   std::to_string(manifest.frame_indices(Split::Train).size()) + " training and " +
+                   std::to_string(manifest.frame_indices(Split::Validation).size()) + " validation frames, split by scene.");
+  {
+    ProcessOptions po;
+    po.threads = threads;
+    const int index = manifest.frames.front().index;
+    ProcessedFrame f = FrameProcessor(radar, po).process(read_dataset_frame(job.out_dir, manifest, index));
+    write_processed_frame(a.out + "/dataset_frame", f, radar);
+    report.images({"dataset_frame/rd.png", "dataset_frame/bev.png"},
+                  {"simulated frame " + std::to_string(index) + ": range-Doppler", "simulated frame: bird's-eye view (16 channels)"});
+  }
+
+  // 2. Self-supervised training, super-resolution 4 -> 16.
+  t0 = std::chrono::steady_clock::now();
+  train::TrainOptions to;
+  to.dataset_dir = job.out_dir;
+  to.out_dir = a.out + "/run";
+  to.config.task.kind = train::TaskKind::SuperResolution;
+  to.config.task.input_count = 4;
+  to.epochs = sc.epochs;
+  to.threads = threads;
+  to.progress = false;
+  const train::TrainSummary ts = train::train_model(to);
+  timings.push_back({"training", fmt(seconds_since(t0), 1)});
+  report.heading("Training (R2-S2, central 4 of 16 channels predict the outer 12)");
+  report.paragraph(std::to_string(ts.parameters) + " parameters, " + std::to_string(ts.epochs_completed) + " epochs, best epoch " +
+                   std::to_string(ts.best_epoch) + " on the validation split.");
+  report.images({"run/loss_curve.png"}, {"loss curve"});
+
+  // 3. Evaluation against the baselines on the validation split.
+  t0 = std::chrono::steady_clock::now();
+  train::EvalOptions eo;
+  eo.model_path = ts.best_path;
+  eo.dataset_dir = job.out_dir;
+  eo.out_dir = a.out + "/eval";
+  eo.threads = threads;
+  eo.image_frames = 1;
+  eo.quiet = true;
+  const train::EvalSummary es = train::evaluate(eo);
+  timings.push_back({"evaluation", fmt(seconds_since(t0), 1)});
+  report.heading("Reconstruction metrics (validation split)");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& m : es.methods)
+    rows.push_back({m.name, fmt(m.rd_l1, 3), fmt(m.rd_psnr_db, 2), fmt(m.bf_l1, 3), fmt(m.bf_psnr_db, 2)});
+  report.table({"method", "RD L1", "RD PSNR (dB)", "BF L1", "BF PSNR (dB)"}, rows,
+               std::to_string(es.frames) + " frames; L1 is paper eq. 3 (lower is better), PSNR higher is better");
+  std::vector<std::string> imgs, caps;
+  for (const auto& e : std::filesystem::directory_iterator(eo.out_dir + "/frames"))
+    if (e.path().extension() == ".png") imgs.push_back(rel(e.path().string(), a.out));
+  std::sort(imgs.begin(), imgs.end());
+  for (const auto& i : imgs) caps.push_back(std::filesystem::path(i).stem().string());
+  if (!imgs.empty()) report.images(imgs, caps);
+
+  // 4. Measured angular resolution with the trained model.
+  t0 = std::chrono::steady_clock::now();
+  train::Reconstructor model(ts.best_path, threads);
+  ResolutionOptions ro;
+  ro.snr_db.clear();  // element-wise: GCC 12 warns falsely (-Warray-bounds) on this vector copy
+  for (double snr : sc.snr_db) ro.snr_db.push_back(snr);
+  ro.trials = sc.trials;
+  ro.min_separation_deg = sc.min_sep_deg;
+  ro.max_separation_deg = sc.max_sep_deg;
+  ro.step_deg = sc.step_deg;
+  ro.threads = threads;
+  const std::vector<bool> known = model.default_known();
+  for (int c = 0; c < static_cast<int>(known.size()); ++c)
+    if (known[c]) ro.input_channels.push_back(c);
+  const ResolutionSummary rs = measure_angular_resolution(radar, ro, model.completer(), "model");
+  write_resolution_outputs(a.out + "/resolution", rs);
+  timings.push_back({"resolution study", fmt(seconds_since(t0), 1)});
+  report.heading("Angular resolution (two equal reflectors, resolved in >= 90% of trials)");
+  std::vector<std::vector<std::string>> res_rows;
+  for (std::size_t m = 0; m < rs.methods.size(); ++m)
+    res_rows.push_back({rs.methods[m], rs.min_separation_deg[m] > 0 ? fmt(rs.min_separation_deg[m], 1) : "not resolved"});
+  report.table({"method", "min separation (deg)"}, res_rows,
+               "SNR " + fmt(rs.reference_snr_db, 0) + " dB, " + std::to_string(sc.trials) + " trials per separation");
+  std::vector<std::string> plots, plot_caps;
+  for (double snr : sc.snr_db) {
+    char name[64];
+    std::snprintf(name, sizeof name, "resolution/resolution_snr%gdB.png", snr);
+    plots.push_back(name);
+    plot_caps.push_back("resolved probability, SNR " + fmt(snr, 0) + " dB");
+  }
+  report.images(plots, plot_caps);
+}
+
 void add_demo(CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
   a->radar = std::string(R2S2_SOURCE_DIR) + "/configs/radars/paper-16ch.json";
@@ -64,7 +199,13 @@ void add_demo(CLI::App& app) {
   cmd->callback([a] {
     make_directories(a->out);
     HtmlReport report("r2s2 main job");
+    std::vector<std::vector<std::string>> timings;
+    auto t0 = std::chrono::steady_clock::now();
     point_target_stage(*a, report);
+    timings.push_back({"point targets", fmt(seconds_since(t0), 1)});
+    pipeline_stages(*a, report, timings);
+    report.heading("Stage times");
+    report.table({"stage", "seconds"}, timings);
     report.write(a->out + "/report.html");
     std::cout << "demo: wrote " << a->out << "/report.html\n";
   });
