@@ -206,8 +206,9 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
       if (extent > 1e-6) (a == 0 ? cell_ux : cell_uy) = opt.merge_resolution_fraction * radar.wavelength_m() / (extent + pitch);
     }
   }
-  auto cell_x = [&](V3 u) { return static_cast<int>(std::floor(u.x / cell_ux)); };
-  auto cell_y = [&](V3 u) { return static_cast<int>(std::floor(u.y / cell_uy)); };
+  // Cells centred on boresight, so a target there never straddles a cell edge.
+  auto cell_x = [&](V3 u) { return static_cast<int>(std::floor(u.x / cell_ux + 0.5)); };
+  auto cell_y = [&](V3 u) { return static_cast<int>(std::floor(u.y / cell_uy + 0.5)); };
 
   // Radar pose: origin, rotation (radar frame -> world), velocity of the phase centre.
   const Affine& rw = im.transforms.world[s.radar_node];

@@ -123,6 +123,55 @@ class GltfBuilder {
     f << text();
   }
 
+  // Binary glTF: 12-byte header, JSON chunk, BIN chunk (the buffer without a uri).
+  void write_glb(const std::string& path) {
+    json d = doc_;
+    d["buffers"] = json::array({json{{"byteLength", bytes_.size()}}});
+    for (const char* k : {"animations", "materials"})
+      if (d[k].empty()) d.erase(k);
+    std::string js = d.dump();
+    while (js.size() % 4) js += ' ';
+    std::vector<std::uint8_t> bin = bytes_;
+    while (bin.size() % 4) bin.push_back(0);
+    auto u32 = [](std::vector<std::uint8_t>& out, std::uint32_t v) {
+      for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+    };
+    std::vector<std::uint8_t> out;
+    u32(out, 0x46546C67u);  // "glTF"
+    u32(out, 2);
+    u32(out, static_cast<std::uint32_t>(12 + 8 + js.size() + 8 + bin.size()));
+    u32(out, static_cast<std::uint32_t>(js.size()));
+    u32(out, 0x4E4F534Au);  // "JSON"
+    out.insert(out.end(), js.begin(), js.end());
+    u32(out, static_cast<std::uint32_t>(bin.size()));
+    u32(out, 0x004E4942u);  // "BIN\0"
+    out.insert(out.end(), bin.begin(), bin.end());
+    std::ofstream f(path, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));
+  }
+
+  // A trihedral corner reflector with its corner at `corner` and its symmetry axis along the unit vector
+  // `axis` (toward the radar), edges of length a, as three triangles.
+  int trihedral(std::array<double, 3> axis, double a, int material_index) {
+    // Orthonormal p, q with axis: b_i = axis / sqrt3 + sqrt(2/3) (cos phi_i p + sin phi_i q) are orthonormal.
+    std::array<double, 3> t = std::abs(axis[1]) < 0.9 ? std::array<double, 3>{0, 1, 0} : std::array<double, 3>{1, 0, 0};
+    auto cross = [](std::array<double, 3> u, std::array<double, 3> v) {
+      return std::array<double, 3>{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    };
+    auto unit = [](std::array<double, 3> u) {
+      double n = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+      return std::array<double, 3>{u[0] / n, u[1] / n, u[2] / n};
+    };
+    std::array<double, 3> p = unit(cross(axis, t)), q = cross(axis, p);
+    std::vector<float> v = {0, 0, 0};
+    for (int i = 0; i < 3; ++i) {
+      const double phi = 2 * 3.14159265358979323846 * i / 3;
+      for (int c = 0; c < 3; ++c)
+        v.push_back(static_cast<float>(a * (axis[c] / std::sqrt(3.0) + std::sqrt(2.0 / 3.0) * (std::cos(phi) * p[c] + std::sin(phi) * q[c]))));
+    }
+    return mesh(v, {0, 1, 2, 0, 2, 3, 0, 3, 1}, material_index);
+  }
+
  private:
   int view(const void* data, std::size_t n) {
     while (bytes_.size() % 4) bytes_.push_back(0);
