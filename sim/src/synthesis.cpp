@@ -6,9 +6,11 @@
 // Around the centre (t_g, t_m) of a chirp group and of the ADC window, t_c = t_g + h_g x, t_f = t_m + h_f y:
 //   fast part  A[n,k] = exp(j 2 pi ((f0 b + S a + S b t_g) t_f + S b t_f^2))
 //   slow part  B[k,l] = amp_k exp(j 2 pi (f0 a + f0 b t_c + S b t_m (t_c - t_g)))
-//   coupling   exp(j theta_k x y), theta_k = 2 pi S b h_g h_f  =  sum_m (j theta_k x)^m y^m / m!
-// so each (channel, chirp group) block of the cube is one matrix product [y^m A] [(j theta x)^m / m! B] over
-// the (path, order) pairs. The orders are chosen per path so the truncation error stays below tolerance.
+//   coupling   exp(j theta_k x y), theta_k = 2 pi S b h_g h_f
+//              = J0(theta x) + 2 sum_m j^m Jm(theta x) Tm(y)      (Jacobi-Anger; Tm Chebyshev, Jm Bessel)
+// so each (channel, chirp group) block of the cube is one matrix product [Tm(y) A] [eps_m j^m Jm(theta x) B]
+// over the (path, order) pairs. The orders are chosen per path so the truncation error stays below
+// tolerance; the Chebyshev form needs about one term fewer than a Taylor series in x y.
 #include <chrono>
 #include <cmath>
 
@@ -84,16 +86,35 @@ void linear_phasors(const Eigen::ArrayXd& start, const Eigen::ArrayXd& step, Eig
   }
 }
 
-// Smallest order M with error(theta, M) = theta^(M+1) / (M+1)! <= allowed / |amp|.
+// Smallest order M whose truncation error is below allowed / |amp|. With |Jm(z)| <= h^m / m!, h = |z|/2,
+// the dropped terms 2 sum_{m>M} |Jm| are at most 2 h^(M+1) / (M+1)! / (1 - h / (M+2)) (a geometric tail).
 int series_order(double theta, double amplitude, double relative_tol, double absolute_tol) {
   if (theta == 0.0 || amplitude == 0.0) return 0;
   const double allowed = std::max(relative_tol * amplitude, absolute_tol) / amplitude;
-  double term = std::abs(theta);  // theta^(M+1)/(M+1)! for M = 0
+  const double h = 0.5 * std::abs(theta);
+  double lead = h;  // h^(M+1)/(M+1)! for M = 0
   for (int m = 0; m < kMaxOrder; ++m) {
-    if (term <= allowed) return m;
-    term *= std::abs(theta) / (m + 2);
+    if (h < m + 2 && 2 * lead / (1 - h / (m + 2)) <= allowed) return m;
+    lead *= h / (m + 2);
   }
   return kMaxOrder;
+}
+
+// Bessel functions J_0..J_M of z (any shape) by their power series, in double: for |z| <= 4 the series
+// converges to double precision within 20 terms.
+void bessel_series(const ArrayXXd& z, int max_order, std::vector<ArrayXXf>& out) {
+  out.resize(static_cast<std::size_t>(max_order) + 1);
+  const ArrayXXd h = 0.5 * z, h2 = h * h;
+  ArrayXXd lead = ArrayXXd::Ones(z.rows(), z.cols());  // h^m / m!
+  for (int m = 0; m <= max_order; ++m) {
+    if (m > 0) lead = lead * h / m;
+    ArrayXXd term = lead, sum = lead;
+    for (int s = 1; s <= 20; ++s) {
+      term = -term * h2 / (static_cast<double>(s) * (s + m));
+      sum += term;
+    }
+    out[static_cast<std::size_t>(m)] = sum.cast<float>();
+  }
 }
 
 struct Group {
@@ -180,7 +201,7 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
     const std::size_t sg_count = static_cast<std::size_t>(ntx) * static_cast<std::size_t>(G);
     std::vector<ArrayXXf> as_re(sg_count), as_im(sg_count);  // fast-time factor with the Tx array factor, per (slot, group)
     std::vector<ArrayXXf> rx_re(static_cast<std::size_t>(nrx)), rx_im(static_cast<std::size_t>(nrx));
-    ArrayXXf q_re, q_im, cr, ci, f, br, bi;
+    ArrayXXf q_re, q_im, cr, ci, br, bi;
     ArrayXXd quad;
     MatrixXf left_re, right_re;  // [Re A | Im A] and [Re B; -Im B]
     MatrixXcf left, right;
@@ -263,6 +284,8 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
         }
       }
 
+      std::vector<ArrayXXf> bessel;
+      std::size_t bessel_key = static_cast<std::size_t>(-1);  // (slot, group) the table was made for
       for (std::size_t ch = ch0; ch < ch1; ++ch) {
         const std::size_t slot = static_cast<std::size_t>(va[ch].tdm_slot), rx = static_cast<std::size_t>(va[ch].rx);
         const Vec3& ptx = radar.array.tx_positions_m[va[ch].tx];
@@ -293,22 +316,47 @@ AdcCube synthesize(const RadarConfig& radar, const std::vector<Path>& paths, con
             step(i) = (c1(i) + c2(i)) * t_loop;
           }
           linear_phasors(start, step, kb, lg, true, cr, ci);
+          // B0 = amp x phasor.
+          const ArrayXXf b0r = cr.colwise() * amp_re.head(kb) - ci.colwise() * amp_im.head(kb);
+          const ArrayXXf b0i = cr.colwise() * amp_im.head(kb) + ci.colwise() * amp_re.head(kb);
           br.resize(cols, lg);
           bi.resize(cols, lg);
-          br.topRows(kb) = cr.colwise() * amp_re.head(kb) - ci.colwise() * amp_im.head(kb);
-          bi.topRows(kb) = cr.colwise() * amp_im.head(kb) + ci.colwise() * amp_re.head(kb);
-          // Series terms: left y^m A, right (j theta x)^m / m! B, each from the previous term.
-          Eigen::Index prev = 0, at = kb;
-          for (int m = 1; m <= max_order; ++m) {
-            const Eigen::Index n_m = prefix[static_cast<std::size_t>(m)];
-            left_re.middleCols(at, n_m) = left_re.middleCols(prev, n_m).array().colwise() * yf;
-            left_re.middleCols(cols + at, n_m) = left_re.middleCols(cols + prev, n_m).array().colwise() * yf;
-            // (re + j im) j F = -im F + j re F with F = theta x / m.
-            f = (theta.head(n_m).matrix() * xf.matrix().transpose()).array() / static_cast<float>(m);
-            br.middleRows(at, n_m) = -bi.middleRows(prev, n_m) * f;
-            bi.middleRows(at, n_m) = br.middleRows(prev, n_m) * f;
-            prev = at;
-            at += n_m;
+          if (max_order == 0) {
+            br.topRows(kb) = b0r;
+            bi.topRows(kb) = b0i;
+          } else {
+            // Series terms: left T_m(y) A by the Chebyshev recurrence T_m = 2 y T_(m-1) - T_(m-2); right
+            // eps_m j^m J_m(theta x) B0. The Bessel table depends on the Tx slot only, so channels of one slot
+            // share it.
+            if (bessel_key != sg) {
+              const ArrayXXd z = (theta.head(kb).cast<double>().matrix() * xf.cast<double>().matrix().transpose()).array();
+              bessel_series(z, max_order, bessel);
+              bessel_key = sg;
+            }
+            br.topRows(kb) = bessel[0] * b0r;
+            bi.topRows(kb) = bessel[0] * b0i;
+            Eigen::Index prev2 = 0, prev = 0, at = kb;
+            for (int m = 1; m <= max_order; ++m) {
+              const Eigen::Index n_m = prefix[static_cast<std::size_t>(m)];
+              for (Eigen::Index part : {Eigen::Index(0), cols}) {
+                if (m == 1)
+                  left_re.middleCols(part + at, n_m) = left_re.middleCols(part + prev, n_m).array().colwise() * yf;
+                else
+                  left_re.middleCols(part + at, n_m) =
+                      2.0f * (left_re.middleCols(part + prev, n_m).array().colwise() * yf) - left_re.middleCols(part + prev2, n_m).array();
+              }
+              const ArrayXXf coeff = 2.0f * bessel[static_cast<std::size_t>(m)].topRows(n_m);
+              // j^m cycles through 1, j, -1, -j: (re, im) -> (re, im), (-im, re), (-re, -im), (im, -re).
+              switch (m % 4) {
+                case 0: br.middleRows(at, n_m) = coeff * b0r.topRows(n_m); bi.middleRows(at, n_m) = coeff * b0i.topRows(n_m); break;
+                case 1: br.middleRows(at, n_m) = -coeff * b0i.topRows(n_m); bi.middleRows(at, n_m) = coeff * b0r.topRows(n_m); break;
+                case 2: br.middleRows(at, n_m) = -coeff * b0r.topRows(n_m); bi.middleRows(at, n_m) = -coeff * b0i.topRows(n_m); break;
+                default: br.middleRows(at, n_m) = coeff * b0i.topRows(n_m); bi.middleRows(at, n_m) = -coeff * b0r.topRows(n_m); break;
+              }
+              prev2 = prev;
+              prev = at;
+              at += n_m;
+            }
           }
           if (real_output) {
             right_re.resize(2 * cols, lg);

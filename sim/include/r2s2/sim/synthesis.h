@@ -29,7 +29,8 @@ struct SynthesisSummary {
   std::size_t paths = 0;             // paths summed
   std::size_t expansion_terms = 0;   // sum over paths of (series order + 1): the GEMM inner dimension
   int chirp_groups = 1;              // loop groups per channel
-  double complex_macs = 0.0;         // complex multiply-adds in the GEMMs
+  double complex_macs = 0.0;         // GEMM arithmetic in complex multiply-add equivalents (4 real FMAs; a
+                                     // real-sampled cube needs half a complex MAC per term and sample)
   double seconds = 0.0;              // wall time
 };
 
