@@ -35,7 +35,7 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     ObjectReader r = top.child("trace");
     TraceOptions& t = o.trace;
     read(r, "ray_spacing_deg", t.ray_spacing_deg);
-    positive(r, "ray_spacing_deg", t.ray_spacing_deg);
+    non_negative(r, "ray_spacing_deg", t.ray_spacing_deg);
     read(r, "azimuth_fov_deg", t.azimuth_fov_deg);
     non_negative(r, "azimuth_fov_deg", t.azimuth_fov_deg);
     read(r, "elevation_fov_deg", t.elevation_fov_deg);

@@ -234,10 +234,11 @@ FrameResult FrameSimulator::simulate(int frame_index, double time_s, int threads
   so.threads = threads;
   so.analytic = false;  // the hardware model restores the analytic signal of a real cube where it needs it
   if (im.hardware.thermal_noise) {
-    // Truncation error per sample below the noise of one range-Doppler cell by noise_margin_db: the error
-    // adds coherently over samples x chirps, the noise in power.
+    // Truncation error below the noise by noise_margin_db even after full coherent integration: the error
+    // adds coherently over samples x chirps x channels, the noise in power.
     const double nf = im.hardware.noise_figure_db >= 0 ? im.hardware.noise_figure_db : im.radar.hardware.noise_figure_db;
-    const double cells = static_cast<double>(im.radar.waveform.samples_per_chirp) * im.radar.waveform.chirp_loops_per_frame;
+    const double cells = static_cast<double>(im.radar.waveform.samples_per_chirp) * im.radar.waveform.chirp_loops_per_frame *
+                         im.radar.num_virtual_channels();
     so.absolute_tolerance_v = thermal_noise_sigma_v(im.radar, nf) * std::pow(10.0, -im.options.noise_margin_db / 20.0) / std::sqrt(cells);
   }
   r.adc = synthesize(im.radar, r.paths, so, &r.synthesis);

@@ -171,7 +171,7 @@ Tracer::~Tracer() = default;
 std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const TraceOptions& opt, std::uint64_t seed,
                                 TraceSummary* summary) {
   const auto t_start = std::chrono::steady_clock::now();
-  if (!(opt.ray_spacing_deg > 0)) throw Error("trace: ray_spacing_deg must be positive");
+  if (!(opt.ray_spacing_deg >= 0)) throw Error("trace: ray_spacing_deg must be non-negative (0 = automatic)");
   if (opt.max_bounces < 1 || opt.max_bounces > kMaxBounces)
     throw Error("trace: max_bounces must be between 1 and " + std::to_string(kMaxBounces));
   if (!(opt.merge_resolution_fraction > 0)) throw Error("trace: merge_resolution_fraction must be positive");
@@ -183,10 +183,6 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
   const double deg = kPi / 180.0;
   const double fov_az = (opt.azimuth_fov_deg > 0 ? opt.azimuth_fov_deg : radar.antenna.azimuth_fov_deg) * deg;
   const double fov_el = (opt.elevation_fov_deg > 0 ? opt.elevation_fov_deg : radar.antenna.elevation_fov_deg) * deg;
-  const int n_az = std::max(1, static_cast<int>(std::ceil(fov_az / (opt.ray_spacing_deg * deg) - 1e-9)));
-  const int n_el = std::max(1, static_cast<int>(std::ceil(fov_el / (opt.ray_spacing_deg * deg) - 1e-9)));
-  const double d_az = fov_az / n_az, d_el = fov_el / n_el;
-  const double az0 = opt.azimuth_centre_deg * deg - 0.5 * fov_az, el0 = opt.elevation_centre_deg * deg - 0.5 * fov_el;
   const double max_range = opt.max_range_m > 0 ? opt.max_range_m : radar.max_range_m();
   const double merge_range = opt.merge_range_m > 0 ? opt.merge_range_m : radar.range_resolution_m();
   // Direction cells (direction cosines): a fraction of lambda / aperture per axis; 2 (one cell) without aperture.
@@ -209,6 +205,15 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
   // Cells centred on boresight, so a target there never straddles a cell edge.
   auto cell_x = [&](V3 u) { return static_cast<int>(std::floor(u.x / cell_ux + 0.5)); };
   auto cell_y = [&](V3 u) { return static_cast<int>(std::floor(u.y / cell_uy + 0.5)); };
+
+  // Ray grid: by default half the smaller direction cell (at boresight), between 0.05 and 0.5 degrees, so every
+  // cell gets several rays.
+  double spacing = opt.ray_spacing_deg * deg;
+  if (!(spacing > 0)) spacing = std::max(0.05 * deg, std::min(0.5 * deg, 0.5 * std::asin(std::min(1.0, std::min(cell_ux, cell_uy)))));
+  const int n_az = std::max(1, static_cast<int>(std::ceil(fov_az / spacing - 1e-9)));
+  const int n_el = std::max(1, static_cast<int>(std::ceil(fov_el / spacing - 1e-9)));
+  const double d_az = fov_az / n_az, d_el = fov_el / n_el;
+  const double az0 = opt.azimuth_centre_deg * deg - 0.5 * fov_az, el0 = opt.elevation_centre_deg * deg - 0.5 * fov_el;
 
   // Radar pose: origin, rotation (radar frame -> world), velocity of the phase centre.
   const Affine& rw = im.transforms.world[s.radar_node];
@@ -375,7 +380,9 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
 
   const double noise_per_sample =
       kBoltzmann * kNoiseTemperature * std::pow(10.0, radar.hardware.noise_figure_db / 10.0) * radar.waveform.sample_rate_hz;
-  const double coherent_gain = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame;
+  // Coherent integration gain over samples, chirps and virtual channels.
+  const double coherent_gain = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame *
+                               radar.num_virtual_channels();
   const double cull_power = noise_per_sample / coherent_gain * std::pow(10.0, -opt.cull_below_noise_db / 10.0);
   const double r_sys = radar.hardware.system_impedance_ohm;
 

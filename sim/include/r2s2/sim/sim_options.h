@@ -22,9 +22,9 @@ struct SimOptions {
   // Use the hardware draws a scene generator stored in asset.extras.r2s2.hardware (noise figure, phase noise,
   // channel errors, I/Q imbalance, DC offset, leakage) in place of the hardware options above; default on.
   bool scene_hardware = true;
-  // dB, the synthesis truncation error is kept this far below the thermal noise in one range-Doppler cell
-  // (SynthesisOptions::absolute_tolerance_v is set from it); default 20.
-  double noise_margin_db = 20.0;
+  // dB, the synthesis truncation error stays this far below the thermal noise even after coherent integration
+  // over samples, chirps and virtual channels (SynthesisOptions::absolute_tolerance_v is set from it); default 10.
+  double noise_margin_db = 10.0;
   OutputOptions output;
 };
 

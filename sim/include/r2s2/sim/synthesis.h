@@ -17,7 +17,7 @@ struct SynthesisOptions {
   // truncation error is below max(relative_tolerance |amplitude|, absolute_tolerance_v).
   double relative_tolerance = 1e-6;  // truncation error allowed per path, relative to its amplitude; default 1e-6
   double absolute_tolerance_v = 0.0; // V, truncation error allowed per path and sample; 0 = relative only (the
-                                     // simulator sets it 20 dB under the thermal noise floor per range-Doppler cell)
+                                     // simulator derives it from the thermal noise, SimOptions::noise_margin_db)
   double max_group_phase_rad = 1.0;  // rad, chirps split into groups so that the migration phase over a group stays
                                      // below this (bounds the series order at high speed); default 1
   int block_paths = 192;             // paths per GEMM block (cache size vs GEMM efficiency); default 192

@@ -14,7 +14,8 @@
 namespace r2s2::sim {
 
 struct TraceOptions {
-  double ray_spacing_deg = 0.25;     // deg, angular step between primary rays in azimuth and elevation; default 0.25
+  double ray_spacing_deg = 0.0;      // deg, angular step between primary rays in azimuth and elevation; 0 = half the
+                                     // direction cell at boresight, clamped to [0.05, 0.5] (0.5 for paper-16ch)
   double azimuth_fov_deg = 0.0;      // deg, full azimuth width of the ray fan; 0 = the antenna's azimuth FOV
   double elevation_fov_deg = 0.0;    // deg, full elevation width; 0 = the antenna's elevation FOV
   double azimuth_centre_deg = 0.0;   // deg, azimuth of the fan's centre in the radar frame; default 0
@@ -34,8 +35,8 @@ struct TraceOptions {
                                      // 0 = the radar's maximum range
   double min_specular_fraction = 1e-6;  // specular chains stop once their remaining power fraction is below this
   bool reciprocal_paths = true;      // add the reverse of each multi-bounce path (its diffuse part); default on
-  double cull_below_noise_db = 30.0; // dB, drop paths whose per-channel range-Doppler SNR is this far below 0 dB;
-                                     // default 30
+  double cull_below_noise_db = 10.0; // dB, drop paths that stay this far below the noise even after coherent
+                                     // integration over samples, chirps and virtual channels; default 10
   int threads = 0;                   // worker threads; 0 = all cores
 };
 
