@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "r2s2/core/error.h"
+#include "r2s2/core/range_doppler.h"
 #include "sim/sim_test_util.h"
 
 namespace r2s2::sim {
@@ -146,6 +147,114 @@ TEST(Hardware, QuantisationRoundsAndClips) {
   apply_hardware(cube, cfg, h, 1, 1);
   EXPECT_EQ(cube(0, 0, 0), cfloat(3.0f, -3.0f));
   EXPECT_EQ(cube(0, 0, 1).real(), static_cast<float>(std::pow(2.0, cfg.hardware.adc_bits - 1) - 1));
+}
+
+HardwareOptions all_off() {
+  HardwareOptions h;
+  h.thermal_noise = h.phase_noise = h.quantisation = h.leakage = false;
+  h.iq_imbalance = h.dc_offset = h.channel_errors = false;
+  return h;
+}
+
+// Gain from antenna-port volts to ADC counts.
+double volts_to_counts(const RadarConfig& cfg) {
+  return std::pow(10.0, cfg.hardware.receiver_gain_db / 20.0) / (cfg.hardware.adc_full_scale_v / std::pow(2.0, cfg.hardware.adc_bits - 1));
+}
+
+// Phase noise rotates the signal by phi(t) - phi(t - tau); for a random walk of diffusion D = 4 pi^2 f^2 L(f)
+// the residual power |z e^{j dphi} - z|^2 is about D tau |z|^2.
+TEST(Hardware, PhaseNoiseResidualFollowsTheRandomWalk) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  const double range = 20.0;
+  AdcCube clean = synthesize(cfg, {point_path(range, 0, 0, 0, 1e-3)});
+  HardwareOptions h = all_off();
+  h.phase_noise = true;
+  h.phase_noise_dbc_per_hz = -80;
+  AdcCube noisy = clean;
+  apply_hardware(noisy, cfg, h, 3, 4, 2 * range);
+  const double k = volts_to_counts(cfg);
+  double residual = 0, signal = 0;
+  for (std::size_t i = 0; i < clean.size(); ++i) {
+    const std::complex<double> z = k * std::complex<double>(clean.data()[i]);
+    residual += std::norm(std::complex<double>(noisy.data()[i]) - z);
+    signal += std::norm(z);
+  }
+  const double diffusion = 4 * test::kPi * test::kPi * 1e12 * std::pow(10.0, -80 / 10.0);
+  const double expected = diffusion * 2 * range / kSpeedOfLight;
+  // Sample mean over ~2e5 correlated samples and the 1/4-sample grid of the delay window: 10 %.
+  constexpr double kRandomWalkTolerance = 0.1;
+  EXPECT_NEAR(residual / signal / expected, 1.0, kRandomWalkTolerance);
+}
+
+// I/Q imbalance Q' = g (cos(phi) Q + sin(phi) I) turns a tone e^{jwt} into
+// ((1 + g e^{j phi}) e^{jwt} + (1 - g e^{-j phi}) e^{-jwt}) / 2: an image of known relative amplitude.
+TEST(Hardware, IqImbalanceImageHasItsClosedFormLevel) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  const double res = cfg.range_resolution_m();
+  // On an exact bin a rectangular window leaks nothing into the image bin.
+  AdcCube cube = synthesize(cfg, {point_path(100.0 * res, 0, 0, 0, 1e-4)});
+  HardwareOptions h = all_off();
+  h.iq_imbalance = true;
+  h.iq_gain_imbalance_db = 1.0;
+  h.iq_phase_imbalance_deg = 5.0;
+  apply_hardware(cube, cfg, h, 1, 1);
+  RangeDopplerOptions ro;
+  ro.range_window = WindowSpec{WindowKind::Rectangular};
+  ro.doppler_window = WindowSpec{WindowKind::Rectangular};
+  Array2<float> p = test::rd_power(RangeDopplerProcessor(cfg, ro).process(cube));
+  const int n = cfg.range_bins(), zero = cfg.waveform.chirp_loops_per_frame / 2;
+  const double tone = p(100, static_cast<std::size_t>(zero));
+  const double image = p(static_cast<std::size_t>(n - 100), static_cast<std::size_t>(zero));
+  const double g = std::pow(10.0, 1.0 / 20), ph = 5.0 * kDeg;
+  const double expected = std::norm(1.0 - g * std::polar(1.0, -ph)) / std::norm(1.0 + g * std::polar(1.0, ph));
+  // The array offsets move each channel's tone by ~1 % of a bin, which leaks below -60 dB: 0.05 dB covers it.
+  constexpr double kImageTolerance_db = 0.05;
+  EXPECT_NEAR(10 * std::log10(image / tone), 10 * std::log10(expected), kImageTolerance_db);
+}
+
+// Leakage is a tone at the coupling path's delay with the power of a 0 dBsm target at 1 m, scaled.
+TEST(Hardware, LeakageToneHasItsRangeAndLevel) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  HardwareOptions h = all_off();
+  h.leakage = true;
+  h.tx_rx_leakage_db = -30;
+  h.leakage_length_m = 2 * 40.25 * cfg.range_resolution_m();  // a half-bin range, well clear of DC
+  AdcCube cube = test::empty_cube(cfg);
+  apply_hardware(cube, cfg, h, 1, 1);
+  // The reference: a 1 m^2 point target at 1 m through synthesize, scaled by the coupling.
+  const double lambda = cfg.wavelength_m();
+  const double pr = std::pow(10.0, (cfg.hardware.tx_power_dbm - 30) / 10) * std::pow(10.0, (cfg.antenna.tx_gain_dbi + cfg.antenna.rx_gain_dbi) / 10) *
+                    lambda * lambda / std::pow(4 * test::kPi, 3) * std::pow(10.0, -30 / 10.0);
+  const double amplitude = std::sqrt(2 * cfg.hardware.system_impedance_ohm * pr) * volts_to_counts(cfg);
+  double mean_power = 0;
+  for (std::size_t i = 0; i < cube.size(); ++i) mean_power += std::norm(cube.data()[i]);
+  mean_power /= static_cast<double>(cube.size());
+  constexpr double kLevelTolerance = 1e-5;  // float rounding of a unit-modulus tone
+  EXPECT_NEAR(mean_power / (amplitude * amplitude), 1.0, kLevelTolerance);
+  Array2<float> p = test::rd_power(RangeDopplerProcessor(cfg).process(cube));
+  test::Peak pk = test::find_peak(p, 0);
+  EXPECT_NEAR(pk.range_bin, 40.25, 1.0);
+}
+
+// Channel errors and DC offsets belong to the device: the same in every frame of a dataset, different
+// between devices (seeds); thermal noise changes from frame to frame.
+TEST(Hardware, DeviceImperfectionsAreFixedAcrossFrames) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  HardwareOptions h = all_off();
+  h.dc_offset = true;
+  h.channel_errors = true;
+  AdcCube signal = synthesize(cfg, {point_path(9.0, 0, 0.2, 0, 1e-4)});
+  AdcCube a = signal, b = signal, c = signal;
+  apply_hardware(a, cfg, h, 1, 77);
+  apply_hardware(b, cfg, h, 2, 77);
+  apply_hardware(c, cfg, h, 1, 78);
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(cfloat)), 0);
+  EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(cfloat)), 0);
+  h.thermal_noise = true;
+  AdcCube d = signal, e = signal;
+  apply_hardware(d, cfg, h, 1, 77);
+  apply_hardware(e, cfg, h, 2, 77);
+  EXPECT_NE(std::memcmp(d.data(), e.data(), d.size() * sizeof(cfloat)), 0);
 }
 
 }  // namespace
