@@ -21,8 +21,8 @@ class RayEngine {
   RayEngine(const RayEngine&) = delete;
   RayEngine& operator=(const RayEngine&) = delete;
 
-  // Adds a group's triangles (vertices x, y, z; three indices per triangle); returns its index. The
-  // arrays must outlive the engine (Embree reads them in place).
+  // Adds a group's triangles (vertices x, y, z; three indices per triangle), copied into Embree's padded
+  // buffers; returns its index.
   int add_group(const float* vertices, std::size_t vertex_count, const std::uint32_t* indices, std::size_t triangle_count);
   // Row-major 3x4 world-from-group transform of every group, then rebuilds the top level.
   void set_transforms(const std::vector<std::array<float, 12>>& transforms);

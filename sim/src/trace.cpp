@@ -45,21 +45,21 @@ double uniform01(std::uint64_t h) { return static_cast<double>(h >> 11) * (1.0 /
 struct Key {
   std::array<std::uint64_t, kMaxBounces> chain{};
   int length = 0;
-  int az = 0, el = 0, range = 0;
+  int cx = 0, cy = 0, range = 0;  // direction cells (u_x, u_y) of the departure and the range cell
   bool operator<(const Key& o) const {
     if (length != o.length) return length < o.length;
     for (int i = 0; i < length; ++i)
       if (chain[i] != o.chain[i]) return chain[i] < o.chain[i];
-    if (az != o.az) return az < o.az;
-    if (el != o.el) return el < o.el;
+    if (cx != o.cx) return cx < o.cx;
+    if (cy != o.cy) return cy < o.cy;
     return range < o.range;
   }
   bool operator==(const Key& o) const { return !(*this < o) && !(o < *this); }
   std::uint64_t hash() const {
     std::uint64_t h = mix_seed(static_cast<std::uint64_t>(length), 0x5eed);
     for (int i = 0; i < length; ++i) h = mix_seed(h, chain[i]);
-    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(az)));
-    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(el)));
+    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(cx)));
+    h = mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(cy)));
     return mix_seed(h, static_cast<std::uint64_t>(static_cast<std::uint32_t>(range)));
   }
 };
@@ -347,8 +347,8 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
                 smp.material = mat;
                 smp.bounces = bounce;
                 smp.incidence = std::acos(std::min(1.0, cos_i));
-                smp.key.az = cell_x(u_dep);
-                smp.key.el = cell_y(u_dep);
+                smp.key.cx = cell_x(u_dep);
+                smp.key.cy = cell_y(u_dep);
                 smp.key.range = static_cast<int>(std::floor(0.5 * smp.length / merge_range));
                 if (smp.p_spec + smp.p_diff > 0) out.push_back(smp);
               }
@@ -455,7 +455,8 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
     const double vel_cell = 0.5 * radar.velocity_resolution_mps();
     auto cell_of = [&](const Path& p) {
       Cell c;
-      c.k = {p.bounces * 2 + (p.reciprocal ? 1 : 0), static_cast<int>(std::floor(0.5 * p.length_m / merge_range)),
+      // No bounce count or reciprocal flag: paths the radar cannot tell apart merge whatever their history.
+      c.k = {0, static_cast<int>(std::floor(0.5 * p.length_m / merge_range)),
              static_cast<int>(std::floor(0.5 * p.length_rate_mps / vel_cell)), cell_x(V3(p.departure)), cell_y(V3(p.departure)),
              cell_x(V3(p.arrival)), cell_y(V3(p.arrival)), 0};
       return c;
@@ -485,6 +486,8 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
           strongest = x.power_w;
           out.object_id = x.object_id;
           out.material = x.material;
+          out.bounces = x.bounces;
+          out.reciprocal = x.reciprocal;
         }
         ++j;
       }
