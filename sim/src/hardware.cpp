@@ -123,7 +123,8 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
   // transform of each chirp (an FFT with the negative frequencies removed).
   if (!pn.empty() && !complex_sampling) {
     parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
-      std::vector<cfloat> spec(N);
+      // 64-byte aligned like the cube rows, so FFTW always takes the same (aligned) plan: bit-identical results.
+      std::vector<cfloat, AlignedAllocator<cfloat>> spec(N);
       FftLayout lay;
       lay.n = static_cast<int>(N);
       lay.howmany = 1;
