@@ -305,21 +305,23 @@ RadarMaterial resolve_material(const detail::MaterialData& md, int index, const 
   if (!md.extras_json.empty()) {
     json extras = r2s2::detail::parse_json(md.extras_json, where + " extras");
     if (extras.is_object()) {
-      static const char* kKeys[] = {"radar_material", "relative_permittivity", "conductivity_s_per_m", "roughness",
-                                    "specular_lobe_deg"};
+      static const char* kKeys[] = {"radar_material", "class", "relative_permittivity", "conductivity_s_per_m",
+                                    "roughness", "specular_lobe_deg"};
       auto read = [&](const json& obj, const std::string& prefix, bool strict) {
         json subset = json::object();
         for (const char* k : kKeys)
           if (obj.contains(k)) subset[k] = obj.at(k);
         if (strict) subset = obj;
         ObjectReader r(subset, where, prefix);
-        if (r.has("radar_material")) {
-          std::string cls = r.get<std::string>("radar_material");
+        if (r.has("radar_material") && r.has("class")) r.fail("class", "and radar_material both name a material class");
+        const char* class_key = r.has("radar_material") ? "radar_material" : "class";
+        if (r.has(class_key)) {
+          std::string cls = r.get<std::string>(class_key);
           const RadarMaterial* c = table.find(cls);
           if (!c) {
             std::string names;
             for (const auto& t : table.materials) names += (names.empty() ? "" : ", ") + t.name;
-            r.fail("radar_material", "'" + cls + "' is not in the material table (" + names + ")");
+            r.fail(class_key, "'" + cls + "' is not in the material table (" + names + ")");
           }
           m = *c;
         }

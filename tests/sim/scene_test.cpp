@@ -90,7 +90,7 @@ TEST(Scene, MatrixNodesNonIndexedMeshesAndStripsLoad) {
 TEST(Scene, RadarMaterialsFromExtrasTableAndDefault) {
   test::GltfBuilder b;
   const MaterialTable table = default_material_table();
-  int by_class = b.material("a", json{{"radar_material", "glass"}});
+  int by_class = b.material("a", json{{"class", "glass"}});
   int overridden = b.material("b", json{{"radar_material", "metal"}, {"roughness", 0.5}, {"relative_permittivity", 2.0}});
   int by_name = b.material("Asphalt");
   int plain = b.material("paint");
