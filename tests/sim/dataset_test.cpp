@@ -139,5 +139,22 @@ TEST(Determinism, SameSeedGivesIdenticalBytesWithOneAndTwoThreads) {
   }
 }
 
+// The dataset files themselves are byte-identical for 1 and 2 threads.
+TEST(Determinism, DatasetFilesAreIdenticalWithOneAndTwoThreads) {
+  test::ScratchDir dir("determinism_files");
+  const std::string scene = small_scene(dir);
+  SimulationJob one = small_job(dir, scene), two = small_job(dir, scene);
+  one.frames = two.frames = 2;
+  one.threads = 1;
+  one.out_dir = dir.file("one");
+  two.out_dir = dir.file("two");
+  run_simulation(one);
+  run_simulation(two);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(bytes(dataset_frame_path(one.out_dir, i)), bytes(dataset_frame_path(two.out_dir, i)));
+    EXPECT_EQ(bytes(dataset_labels_path(one.out_dir, i)), bytes(dataset_labels_path(two.out_dir, i)));
+  }
+}
+
 }  // namespace
 }  // namespace r2s2::sim
