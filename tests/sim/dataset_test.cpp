@@ -105,6 +105,26 @@ TEST(Dataset, ShardsMergeAndRerunsResume) {
   EXPECT_THROW(run_simulation(other), Error);
 }
 
+// Several scenes in one dataset (what the dataset builder does): each run adds its frames and its group.
+TEST(Dataset, ScenesShareADatasetAndSplitByScene) {
+  test::ScratchDir dir("scenes");
+  const std::string scene = small_scene(dir);
+  SimulationJob a = small_job(dir, scene), b = small_job(dir, scene);
+  a.frames = b.frames = 2;
+  a.group = "scene-a";
+  b.group = "scene-b";
+  b.first_index = 2;
+  b.split = Split::Validation;
+  run_simulation(a);
+  run_simulation(b);
+  DatasetManifest m = load_dataset_manifest(a.out_dir);
+  ASSERT_EQ(m.frames.size(), 4u);
+  EXPECT_EQ(m.frames[1].group, "scene-a");
+  EXPECT_EQ(m.frames[2].group, "scene-b");
+  EXPECT_EQ(m.frame_indices(Split::Validation), (std::vector<int>{2, 3}));
+  EXPECT_EQ(json::parse(m.provenance_json)["parts"].size(), 2u);
+}
+
 // Shards are unsharded frames: the same frame index gives the same bytes whichever process makes it.
 TEST(Dataset, ShardedFramesEqualUnshardedFrames) {
   test::ScratchDir dir("shardeq");
