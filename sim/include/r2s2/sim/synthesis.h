@@ -17,7 +17,7 @@ struct SynthesisOptions {
   // truncation error is below max(relative_tolerance |amplitude|, absolute_tolerance_v).
   double relative_tolerance = 1e-6;  // truncation error allowed per path, relative to its amplitude; default 1e-6
   double absolute_tolerance_v = 0.0; // V, truncation error allowed per path and sample; 0 = relative only (the
-                                     // simulator sets it 20 dB under the thermal noise floor per range-Doppler cell)
+                                     // simulator derives it from the thermal noise, SimOptions::noise_margin_db)
   double max_group_phase_rad = 1.0;  // rad, chirps split into groups so that the migration phase over a group stays
                                      // below this (bounds the series order at high speed); default 1
   int block_paths = 192;             // paths per GEMM block (cache size vs GEMM efficiency); default 192
@@ -29,7 +29,8 @@ struct SynthesisSummary {
   std::size_t paths = 0;             // paths summed
   std::size_t expansion_terms = 0;   // sum over paths of (series order + 1): the GEMM inner dimension
   int chirp_groups = 1;              // loop groups per channel
-  double complex_macs = 0.0;         // complex multiply-adds in the GEMMs
+  double complex_macs = 0.0;         // GEMM arithmetic in complex multiply-add equivalents (4 real FMAs; a
+                                     // real-sampled cube needs half a complex MAC per term and sample)
   double seconds = 0.0;              // wall time
 };
 
