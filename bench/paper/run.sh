@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# The paper's experiments on synthetic urban + highway data (issue 6, bench/paper):
+#   super-resolution 4 -> 16, sparse 4 -> 16, random missing 1..8 (metrics per number missing),
+#   and the loss ablation (L_rd only vs L_rd + L_bf) on super-resolution and sparse.
+# Usage: bash bench/paper/run.sh [BUILD_DIR] [SCALE] [OUT_DIR]
+#   BUILD_DIR  holds tools/r2s2 (default: build)
+#   SCALE      small (what docs/results.md reports) or paper (larger; documented, not run here)
+#   OUT_DIR    default: BUILD_DIR/bench-paper-SCALE. A rerun reuses the dataset and finished runs.
+# Environment: THREADS (default 2), OMP_WAIT_POLICY (default PASSIVE, see docs/training.md).
+set -euo pipefail
+
+BUILD_DIR=${1:-build}
+SCALE=${2:-small}
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+OUT=${3:-$BUILD_DIR/bench-paper-$SCALE}
+THREADS=${THREADS:-2}
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+R2S2="$BUILD_DIR/tools/r2s2"
+[ -x "$R2S2" ] || { echo "no $R2S2: build first (cmake -S . -B build && make -C build -j2)" >&2; exit 1; }
+
+# Scale presets. Frames are taken FRAME_RATE per second of each scene's 4 s, so they are not near-duplicates.
+DATA_SEED=1
+case "$SCALE" in
+  small) SCENES=12;  FRAMES=8;  FRAME_RATE=2;  VAL_FRACTION=0.25; EPOCHS=5;  BATCH=8  ;;
+  paper) SCENES=200; FRAMES=40; FRAME_RATE=10; VAL_FRACTION=0.2;  EPOCHS=30; BATCH=16 ;;
+  *) echo "SCALE must be small or paper, not '$SCALE'" >&2; exit 1 ;;
+esac
+MAX_MISSING=8
+
+mkdir -p "$OUT/configs" "$OUT/runs" "$OUT/eval"
+DATA="$OUT/data"
+LOG="$OUT/commands.log"
+run() { echo "+ $*" | tee -a "$LOG" >&2; /usr/bin/time -f "  %e s wall" -a -o "$LOG" "$@"; }
+
+echo "scale $SCALE: $SCENES scenes x $FRAMES frames (urban,highway), val fraction $VAL_FRACTION," \
+     "$EPOCHS epochs, batch $BATCH, threads $THREADS" | tee -a "$LOG"
+
+# 1. Dataset: procedural urban + highway scenes, simulated with the paper radar, split by scene.
+run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway \
+    --scenes "$SCENES" --frames-per-scene "$FRAMES" --frame-rate "$FRAME_RATE" --val-fraction "$VAL_FRACTION" \
+    --seed "$DATA_SEED" --out "$DATA" --threads "$THREADS" --quiet
+
+# 2. One config per run, from configs/train/paper.json; only task, loss switches, epochs and batch change.
+#    name task loss(full|rd)
+RUNS="superres superres full
+superres_rd superres rd
+sparse sparse full
+sparse_rd sparse rd
+missing missing full"
+while read -r name task loss; do
+  python3 - "$ROOT/configs/train/paper.json" "$OUT/configs/$name.json" "$task" "$loss" "$EPOCHS" "$BATCH" \
+      "$MAX_MISSING" <<'PY'
+import json, sys
+src, dst, task, loss, epochs, batch, max_missing = sys.argv[1:]
+c = json.load(open(src))
+c["task"]["name"] = task
+c["task"]["max_missing"] = int(max_missing)
+c["epochs"] = int(epochs)
+c["batch_size"] = int(batch)
+if loss == "rd":  # Table 1's "L_rd only": switch off every beamformer term
+    for k in ("bf_rec", "bf_energy", "bf_tv"):
+        c["loss"][k] = 0.0
+json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
+PY
+done <<< "$RUNS"
+
+# 3. Train each model (skipped when its run finished before).
+while read -r name task loss; do
+  if [ -f "$OUT/runs/$name/done" ]; then echo "reuse $OUT/runs/$name" >&2; continue; fi
+  rm -rf "$OUT/runs/$name"
+  run "$R2S2" train --data "$DATA" --task "$task" --config "$OUT/configs/$name.json" --out "$OUT/runs/$name" \
+      --threads "$THREADS" --no-progress
+  touch "$OUT/runs/$name/done"
+done <<< "$RUNS"
+
+# 4. Evaluate on the validation split against zero-fill, linear, cubic and Burg.
+for name in superres superres_rd sparse sparse_rd; do
+  run "$R2S2" eval --model "$OUT/runs/$name/best.pt" --data "$DATA" --split val --out "$OUT/eval/$name" \
+      --images 1 --threads "$THREADS"
+done
+run "$R2S2" eval --model "$OUT/runs/missing/best.pt" --data "$DATA" --split val --out "$OUT/eval/missing" \
+    --images 1 --threads "$THREADS"
+for k in $(seq 1 "$MAX_MISSING"); do
+  run "$R2S2" eval --model "$OUT/runs/missing/best.pt" --data "$DATA" --split val --out "$OUT/eval/missing_k$k" \
+      --missing-count "$k" --images 0 --threads "$THREADS"
+done
+
+# 5. Tables.
+python3 "$ROOT/bench/paper/tables.py" "$OUT" "$MAX_MISSING" > "$OUT/results.md"
+cat "$OUT/results.md"
