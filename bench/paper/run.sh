@@ -19,6 +19,8 @@ R2S2="$BUILD_DIR/tools/r2s2"
 [ -x "$R2S2" ] || { echo "no $R2S2: build first (cmake -S . -B build && make -C build -j2)" >&2; exit 1; }
 
 # Scale presets. Frames are taken FRAME_RATE per second of each scene's 4 s, so they are not near-duplicates.
+# Seed 1 puts both kinds in the small scale's validation split (scenes 1-3: highway, urban, highway);
+# it was chosen from the split alone, before any training.
 DATA_SEED=1
 case "$SCALE" in
   small) SCENES=12;  FRAMES=8;  FRAME_RATE=2;  VAL_FRACTION=0.25; EPOCHS=5;  BATCH=8  ;;
