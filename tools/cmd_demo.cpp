@@ -34,7 +34,7 @@ struct DemoScale {
 
 DemoScale scale_for(bool quick) {
   if (quick) return {2, 2, 1, 3, 6.0, 30.0, 8.0, {30.0}};
-  return {8, 6, 12, 20, 1.5, 30.0, 1.5, {30.0}};
+  return {8, 6, 10, 20, 1.5, 30.0, 1.5, {30.0}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
