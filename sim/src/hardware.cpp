@@ -57,6 +57,15 @@ double thermal_noise_sigma_v(const RadarConfig& radar, double noise_figure_db) {
   return std::sqrt(r * kBoltzmann * kNoiseTemperature * f * bandwidth);
 }
 
+double leakage_amplitude_v(const RadarConfig& radar, double tx_rx_leakage_db) {
+  // The echo power of a 0 dBsm target at 1 m, scaled.
+  const double lambda = radar.wavelength_m();
+  const double pt = std::pow(10.0, (radar.hardware.tx_power_dbm - 30.0) / 10.0);
+  const double g = std::pow(10.0, (radar.antenna.tx_gain_dbi + radar.antenna.rx_gain_dbi) / 10.0);
+  const double p_ref = pt * g * lambda * lambda / std::pow(2 * kTwoPi, 3);  // (4 pi)^3 with R = 1 m, sigma = 1 m^2
+  return std::sqrt(2 * radar.hardware.system_impedance_ohm * p_ref * std::pow(10.0, tx_rx_leakage_db / 10.0));
+}
+
 void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptions& o, std::uint64_t frame_seed,
                     std::uint64_t device_seed, double strongest_path_length_m, int threads) {
   const Waveform& w = radar.waveform;
@@ -70,6 +79,13 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
       !(o.leakage_length_m >= 0) || !std::isfinite(o.tx_rx_leakage_db) || !std::isfinite(o.iq_gain_imbalance_db) ||
       !std::isfinite(o.iq_phase_imbalance_deg))
     throw Error("hardware: an impairment parameter is negative or not finite");
+  for (const auto* list : {&o.channel_gains_db, &o.channel_phases_deg}) {
+    if (!list->empty() && list->size() != C)
+      throw Error("hardware: channel_gains_db/channel_phases_deg have " + std::to_string(list->size()) +
+                  " values but the radar '" + radar.name + "' has " + std::to_string(C) + " virtual channels");
+    for (double v : *list)
+      if (!std::isfinite(v)) throw Error("hardware: channel_gains_db/channel_phases_deg hold a non-finite value");
+  }
   const bool complex_sampling = w.sampling == Sampling::Complex;
   const double nf = o.noise_figure_db >= 0 ? o.noise_figure_db : radar.hardware.noise_figure_db;
   const double sigma = thermal_noise_sigma_v(radar, nf);
@@ -80,11 +96,7 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
   const auto va = radar.virtual_array();
 
   // Leakage amplitude: the echo power of a 0 dBsm target at 1 m, scaled.
-  const double lambda = radar.wavelength_m();
-  const double pt = std::pow(10.0, (radar.hardware.tx_power_dbm - 30.0) / 10.0);
-  const double g = std::pow(10.0, (radar.antenna.tx_gain_dbi + radar.antenna.rx_gain_dbi) / 10.0);
-  const double p_ref = pt * g * lambda * lambda / std::pow(2 * kTwoPi, 3);  // (4 pi)^3 with R = 1 m, sigma = 1 m^2
-  const double leak_amp = std::sqrt(2 * radar.hardware.system_impedance_ohm * p_ref * std::pow(10.0, o.tx_rx_leakage_db / 10.0));
+  const double leak_amp = leakage_amplitude_v(radar, o.tx_rx_leakage_db);
   const double leak_tau = o.leakage_length_m / kSpeedOfLight;
 
   // Phase noise: range-correlated difference phi(t) - phi(t - tau) for the strongest path's delay, with
@@ -153,6 +165,8 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
         const double gdb = o.channel_gain_error_db * gd.next(), ph = o.channel_phase_error_deg * deg * gd.next();
         channel_gain = std::polar(std::pow(10.0, gdb / 20.0), ph);
       }
+      if (!o.channel_gains_db.empty()) channel_gain *= std::pow(10.0, o.channel_gains_db[ch] / 20.0);
+      if (!o.channel_phases_deg.empty()) channel_gain *= std::polar(1.0, o.channel_phases_deg[ch] * deg);
       std::complex<double> dc(0, 0);
       if (o.dc_offset) {
         Gaussian gd(device_seed, ch, kDc);

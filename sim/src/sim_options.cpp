@@ -95,6 +95,13 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     non_negative(r, "channel_gain_error_db", h.channel_gain_error_db);
     read(r, "channel_phase_error_deg", h.channel_phase_error_deg);
     non_negative(r, "channel_phase_error_deg", h.channel_phase_error_deg);
+    read(r, "channel_gains_db", h.channel_gains_db);
+    read(r, "channel_phases_deg", h.channel_phases_deg);
+    for (const char* key : {"channel_gains_db", "channel_phases_deg"}) {
+      const auto& list = std::string(key) == "channel_gains_db" ? h.channel_gains_db : h.channel_phases_deg;
+      for (double v : list)
+        if (!std::isfinite(v)) r.fail(key, "must hold finite numbers");
+    }
     r.finish();
   }
   read(top, "scene_hardware", o.scene_hardware);
@@ -148,7 +155,9 @@ std::string sim_options_to_json(const SimOptions& o) {
                    {"leakage_length_m", h.leakage_length_m},
                    {"channel_errors", h.channel_errors},
                    {"channel_gain_error_db", h.channel_gain_error_db},
-                   {"channel_phase_error_deg", h.channel_phase_error_deg}};
+                   {"channel_phase_error_deg", h.channel_phase_error_deg},
+                   {"channel_gains_db", h.channel_gains_db},
+                   {"channel_phases_deg", h.channel_phases_deg}};
   j["scene_hardware"] = o.scene_hardware;
   j["noise_margin_db"] = o.noise_margin_db;
   j["output"] = {{"paths", o.output.paths},

@@ -59,6 +59,10 @@ struct HardwareOptions {
   bool channel_errors = false;          // per-channel gain and phase errors (an uncalibrated array); default off
   double channel_gain_error_db = 0.5;   // dB, standard deviation; default 0.5
   double channel_phase_error_deg = 5.0; // deg, standard deviation; default 5
+  // Explicit per-virtual-channel gain (dB) and phase (deg) of a measured device (r2s2 fit-hardware), applied
+  // on top of any random channel_errors. Empty = none; otherwise one value per virtual channel. Default empty.
+  std::vector<double> channel_gains_db;
+  std::vector<double> channel_phases_deg;
 };
 
 // Applies the hardware model in place to a synthesize() cube in antenna-port volts and returns ADC counts
@@ -69,5 +73,8 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
 
 // Standard deviation of the thermal noise per real component of one sample, in antenna-port volts.
 double thermal_noise_sigma_v(const RadarConfig& radar, double noise_figure_db);
+
+// Amplitude in antenna-port volts of the Tx-to-Rx leakage tone for HardwareOptions::tx_rx_leakage_db.
+double leakage_amplitude_v(const RadarConfig& radar, double tx_rx_leakage_db);
 
 }  // namespace r2s2::sim

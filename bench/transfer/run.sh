@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Sim-to-real transfer study at small scale (docs/transfer.md): imports the AWR1843 road recording, splits it
+# by time into real-train (frames 0..33) and real-test (34..48), fits the hardware model to real-train,
+# simulates an awr1843-usrr dataset with the fit, runs `r2s2 transfer` for superres and sparse, and rewrites
+# the results section of docs/transfer.md (tables, fit, plots under docs/transfer/).
+#
+#   bench/transfer/run.sh [OUT]     (default OUT: build/transfer-bench)
+#
+# Environment: R2S2 (binary, default build/tools/r2s2), R2S2_REAL_DATA (default ../shared/realdata beside
+# the repository), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+R2S2=${R2S2:-$ROOT/build/tools/r2s2}
+REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
+OUT=${1:-$ROOT/build/transfer-bench}
+SCENES=${SCENES:-6}
+FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-4}
+EPOCHS=${EPOCHS:-4}
+FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-3}
+BUDGETS=${BUDGETS:-5,10,all}
+TASKS=${TASKS:-superres sparse}
+THREADS=${THREADS:-2}
+RADAR=$ROOT/configs/radars/awr1843-usrr.json
+CAPTURE=$ROOT/configs/captures/awr1843-road.json
+DOC=$ROOT/docs/transfer.md
+if [ ! -f "$REAL/awr1843-road/radar/6000.bin" ]; then
+  echo "run.sh: no real data at $REAL/awr1843-road/radar (set R2S2_REAL_DATA)" >&2
+  exit 1
+fi
+mkdir -p "$OUT"
+start=$(date +%s)
+stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
+
+stamp "import real frames, split by time"
+[ -f "$OUT/real_train/manifest.json" ] || "$R2S2" import --capture "$CAPTURE" --input "$REAL/awr1843-road/radar" \
+  --out "$OUT/real_train" --first-frame 0 --frames 34 --validation-fraction 0.15 --threads "$THREADS" >/dev/null
+[ -f "$OUT/real_test/manifest.json" ] || "$R2S2" import --capture "$CAPTURE" --input "$REAL/awr1843-road/radar" \
+  --out "$OUT/real_test" --first-frame 34 --frames 15 --validation-fraction 0 --threads "$THREADS" >/dev/null
+
+stamp "fit the hardware model to real-train"
+"$R2S2" fit-hardware --real "$OUT/real_train" --radar "$RADAR" --out "$OUT/fit.json" --threads "$THREADS"
+
+stamp "simulate $SCENES scenes x $FRAMES_PER_SCENE frames with the fit"
+"$R2S2" dataset --scenes "$SCENES" --frames-per-scene "$FRAMES_PER_SCENE" --radar "$RADAR" --options "$OUT/fit.json" \
+  --out "$OUT/sim" --seed 1 --threads "$THREADS" --quiet
+
+for task in $TASKS; do
+  stamp "transfer $task"
+  rm -rf "$OUT/$task"
+  "$R2S2" transfer --sim "$OUT/sim" --real-train "$OUT/real_train" --real-test "$OUT/real_test" --task "$task" \
+    --out "$OUT/$task" --budgets "$BUDGETS" --epochs "$EPOCHS" --finetune-epochs "$FINETUNE_EPOCHS" \
+    --threads "$THREADS" --real-only-at-all-budgets >/dev/null
+done
+stamp "done"
+elapsed=$(( $(date +%s) - start ))
+
+# Results section of docs/transfer.md (between the markers), plots copied beside it.
+mkdir -p "$ROOT/docs/transfer"
+first=$(echo $TASKS | awk '{print $1}')
+for p in "$OUT/$first"/diagnostics/*.png; do cp "$p" "$ROOT/docs/transfer/"; done
+{
+  echo "<!-- results:begin (written by bench/transfer/run.sh) -->"
+  echo "Measured $(date -u +%Y-%m-%d) on $(nproc) cores in ${elapsed} s: ${SCENES} scenes x ${FRAMES_PER_SCENE} sim frames,"
+  echo "real-train frames 0-33 (29 train, 5 val), real-test frames 34-48; sim run ${EPOCHS} epochs, real-only and"
+  echo "fine-tuning ${FINETUNE_EPOCHS} epochs; budgets ${BUDGETS}."
+  echo
+  echo "### Hardware fit (real-train)"
+  echo
+  echo '```json'
+  python3 - "$OUT/fit.report.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+keep = ["frames", "noise_sigma_counts", "noise_figure_db", "rms_counts", "peak_counts", "rms_dbfs", "clipped_fraction",
+        "leakage_amplitude_counts", "leakage_over_noise_db", "tx_rx_leakage_db", "channel_cells"]
+out = {k: (round(r[k], 3) if isinstance(r[k], float) else r[k]) for k in keep}
+out["channel_gains_db"] = [round(v, 2) for v in r["channel_gains_db"]]
+out["channel_phases_deg"] = [round(v, 1) for v in r["channel_phases_deg"]]
+print(json.dumps(out, indent=1))
+PY
+  echo '```'
+  for task in $TASKS; do
+    echo
+    echo "### Task \`$task\`"
+    echo
+    cat "$OUT/$task/transfer.md"
+  done
+  echo
+  echo "### Domain gap (task \`$first\`'s diagnostics: sim validation vs real-test frames)"
+  echo
+  for p in amplitude_histogram noise_floor_vs_range power_vs_range power_vs_azimuth rd_occupancy range_azimuth; do
+    echo "![$p](transfer/$p.png)"
+    echo
+  done
+  echo "<!-- results:end -->"
+} > "$OUT/results.md"
+python3 - "$DOC" "$OUT/results.md" <<'PY'
+import sys
+doc, res = sys.argv[1], open(sys.argv[2]).read()
+text = open(doc).read()
+a, b = text.index("<!-- results:begin"), text.index("<!-- results:end -->") + len("<!-- results:end -->")
+open(doc, "w").write(text[:a] + res.rstrip("\n") + text[b:])
+PY
+echo "updated $DOC"

@@ -1,0 +1,262 @@
+// Fitting HardwareOptions to measured frames (docs/sim.md, "Fitting the hardware model to a real device").
+// Everything is read off one range-Doppler cube per frame with Hann windows (unit mean, low sidelobes so
+// strong returns do not lift the noise estimate): a tone of amplitude A at an exact bin has |rd| = A N L,
+// white noise of variance s^2 per component has E|rd|^2 = 2 s^2 N L E_r E_d with E = mean(w^2) the
+// window's noise bandwidth, and a tone's energy summed over range bins is A^2 N^2 L^2 E_r.
+#include "r2s2/sim/hardware_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <nlohmann/json.hpp>
+
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/core/window.h"
+
+namespace r2s2::sim {
+namespace {
+
+constexpr double kBoltzmann = 1.380649e-23;  // J/K
+constexpr double kNoiseTemperature = 290.0;  // K, reference temperature of the noise figure
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kLn2 = 0.69314718055994530942;   // median of a unit-mean exponential (noise cell power)
+constexpr double kMinCellSnrDb = 20.0;            // channel fit: static cells at least this far above the noise
+constexpr int kSineGrid = 1024;                   // channel fit: direction-sine search steps over [-1, 1]
+
+double median_of(std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  return v[mid];
+}
+
+using cvec = std::vector<std::complex<double>>;
+
+// Rank-1 fit of the static cells z_ic ~ g_c b_i after removing each cell's steering toward its strongest
+// direction; alternates direction search and channel estimate.
+cvec fit_channels(const std::vector<cvec>& cells, const std::vector<double>& x_over_lambda, int iterations) {
+  const std::size_t C = x_over_lambda.size();
+  cvec g(C, {1.0, 0.0});
+  std::vector<cvec> z(cells.size(), cvec(C));
+  for (int it = 0; it < std::max(1, iterations); ++it) {
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      double best = -1, best_s = 0;
+      for (int k = 0; k <= kSineGrid; ++k) {
+        const double s = -1.0 + 2.0 * k / kSineGrid;
+        std::complex<double> acc(0, 0);
+        for (std::size_t c = 0; c < C; ++c)
+          acc += cells[i][c] / g[c] * std::polar(1.0, 2 * kPi * x_over_lambda[c] * s);
+        if (std::norm(acc) > best) best = std::norm(acc), best_s = s;
+      }
+      for (std::size_t c = 0; c < C; ++c) z[i][c] = cells[i][c] * std::polar(1.0, 2 * kPi * x_over_lambda[c] * best_s);
+    }
+    for (int inner = 0; inner < 4; ++inner) {
+      std::vector<std::complex<double>> b(cells.size());
+      double gg = 0;
+      for (const auto& v : g) gg += std::norm(v);
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        std::complex<double> acc(0, 0);
+        for (std::size_t c = 0; c < C; ++c) acc += std::conj(g[c]) * z[i][c];
+        b[i] = acc / gg;
+      }
+      double bb = 0;
+      for (const auto& v : b) bb += std::norm(v);
+      for (std::size_t c = 0; c < C; ++c) {
+        std::complex<double> acc(0, 0);
+        for (std::size_t i = 0; i < cells.size(); ++i) acc += std::conj(b[i]) * z[i][c];
+        g[c] = acc / bb;
+      }
+      // Normalise: channel 0 at zero phase, unit mean power.
+      double p = 0;
+      for (const auto& v : g) p += std::norm(v);
+      const std::complex<double> ref = std::polar(std::sqrt(p / static_cast<double>(C)), std::arg(g[0]));
+      for (auto& v : g) v /= ref;
+    }
+  }
+  return g;
+}
+
+}  // namespace
+
+HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfig& radar,
+                                const HardwareFitOptions& o) {
+  radar.validate();
+  const DatasetManifest manifest = load_dataset_manifest(dataset_dir);
+  const RadarConfig& dr = manifest.radar;
+  if (dr.num_virtual_channels() != radar.num_virtual_channels() ||
+      dr.waveform.chirp_loops_per_frame != radar.waveform.chirp_loops_per_frame ||
+      dr.waveform.samples_per_chirp != radar.waveform.samples_per_chirp || dr.waveform.sampling != radar.waveform.sampling)
+    throw Error("fit-hardware: dataset '" + dataset_dir + "' (radar '" + dr.name +
+                "') does not have the shape of the radar '" + radar.name + "'");
+  if (o.near_range_bins < 1 || o.min_range_bin < 0 || o.guard_doppler_bins < 0 || o.strong_cells < 1 || o.max_frames < 0)
+    throw Error("fit-hardware: near_range_bins and strong_cells must be >= 1, the others >= 0");
+  std::vector<int> frames;
+  for (const auto& f : manifest.frames) frames.push_back(f.index);
+  if (o.max_frames > 0 && static_cast<int>(frames.size()) > o.max_frames) frames.resize(static_cast<std::size_t>(o.max_frames));
+  if (frames.empty()) throw Error("fit-hardware: dataset '" + dataset_dir + "' has no frames");
+
+  RangeDopplerOptions rdo;
+  rdo.range_window = WindowSpec{WindowKind::Hann};
+  rdo.doppler_window = WindowSpec{WindowKind::Hann};
+  rdo.compensate_tdm = false;
+  rdo.threads = o.threads;
+  RangeDopplerProcessor proc(radar, rdo);
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  const int R = proc.range_bins(), D = proc.doppler_bins();
+  const int d0 = D / 2;
+  const double NL = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame;
+  auto noise_bandwidth = [](const WindowSpec& w, int n) {
+    double acc = 0;
+    for (float v : make_window(w, n)) acc += static_cast<double>(v) * v;
+    return acc / n;
+  };
+  const double enbw_r = noise_bandwidth(rdo.range_window, radar.waveform.samples_per_chirp);
+  const double enbw_d = noise_bandwidth(rdo.doppler_window, radar.waveform.chirp_loops_per_frame);
+  if (o.min_range_bin >= R || o.near_range_bins >= R) throw Error("fit-hardware: range-bin options exceed the radar's range bins");
+  const bool complex_sampling = radar.waveform.sampling == Sampling::Complex;
+  const double code_max = std::pow(2.0, radar.hardware.adc_bits - 1) - 1, code_min = -std::pow(2.0, radar.hardware.adc_bits - 1);
+
+  HardwareFitSummary s;
+  s.frames = static_cast<int>(frames.size());
+  std::vector<std::vector<double>> floor_per_frame(static_cast<std::size_t>(R));  // median cell power per range bin
+  std::vector<std::vector<double>> near_power;  // per frame: per channel zero-Doppler power in the near bins
+  std::vector<std::vector<cvec>> static_cells(frames.size());
+  std::vector<std::vector<double>> static_scores(frames.size());
+  double sum_sq = 0, peak = 0;
+  std::size_t values = 0, clipped = 0;
+  std::vector<double> cellbuf;
+  for (std::size_t fi = 0; fi < frames.size(); ++fi) {
+    const AdcCube adc = read_dataset_frame(dataset_dir, manifest, frames[fi]);
+    for (std::size_t i = 0; i < adc.size(); ++i) {
+      const cfloat v = adc.data()[i];
+      sum_sq += std::norm(std::complex<double>(v.real(), v.imag()));
+      const double re = v.real(), im = v.imag();
+      peak = std::max({peak, std::abs(re), std::abs(im)});
+      clipped += (re >= code_max || re <= code_min) + (complex_sampling && (im >= code_max || im <= code_min));
+      values += complex_sampling ? 2 : 1;
+    }
+    const RangeDopplerCube rd = proc.process(adc);
+    for (int r = 0; r < R; ++r) {
+      cellbuf.clear();
+      for (std::size_t c = 0; c < C; ++c)
+        for (int d = 0; d < D; ++d)
+          if (std::abs(d - d0) > o.guard_doppler_bins) cellbuf.push_back(std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d))));
+      floor_per_frame[static_cast<std::size_t>(r)].push_back(median_of(cellbuf) / kLn2);
+    }
+    std::vector<double> near(C, 0.0);
+    for (std::size_t c = 0; c < C; ++c)
+      for (int k = -(o.near_range_bins - 1); k < o.near_range_bins; ++k)
+        near[c] += std::norm(rd(c, static_cast<std::size_t>((k + R) % R), static_cast<std::size_t>(d0)));
+    near_power.push_back(near);
+    // Strongest static cells: local maxima over range of the zero-Doppler power summed over channels.
+    std::vector<double> score(static_cast<std::size_t>(R), 0.0);
+    for (int r = 0; r < R; ++r)
+      for (std::size_t c = 0; c < C; ++c) score[static_cast<std::size_t>(r)] += std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d0)));
+    std::vector<int> peaks;
+    for (int r = std::max(1, o.min_range_bin); r + 1 < R; ++r)
+      if (score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r - 1)] &&
+          score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r + 1)])
+        peaks.push_back(r);
+    std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)]; });
+    if (static_cast<int>(peaks.size()) > o.strong_cells) peaks.resize(static_cast<std::size_t>(o.strong_cells));
+    for (int r : peaks) {
+      cvec x(C);
+      for (std::size_t c = 0; c < C; ++c) {
+        const cfloat v = rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d0));
+        x[c] = {v.real(), v.imag()};
+      }
+      static_cells[fi].push_back(x);
+      static_scores[fi].push_back(score[static_cast<std::size_t>(r)]);
+    }
+  }
+
+  // Noise floor: per range bin the median over frames; overall the median over range bins from min_range_bin.
+  std::vector<double> sigma2_vs_range(static_cast<std::size_t>(R));
+  for (int r = 0; r < R; ++r) sigma2_vs_range[static_cast<std::size_t>(r)] = median_of(floor_per_frame[static_cast<std::size_t>(r)]) / (2 * NL * enbw_r * enbw_d);
+  std::vector<double> far(sigma2_vs_range.begin() + o.min_range_bin, sigma2_vs_range.end());
+  const double sigma2 = median_of(far);
+  if (!(sigma2 > 0) || !std::isfinite(sigma2))
+    throw Error("fit-hardware: dataset '" + dataset_dir + "' shows no noise (all-zero or constant frames?)");
+  s.noise_sigma_counts = std::sqrt(sigma2);
+  for (double v : sigma2_vs_range) s.noise_floor_vs_range_db.push_back(10 * std::log10(std::max(2 * v, 1e-30)));
+  const double gain = std::pow(10.0, radar.hardware.receiver_gain_db / 20.0);
+  const double lsb = radar.hardware.adc_full_scale_v / std::pow(2.0, radar.hardware.adc_bits - 1);
+  const double sigma_v = s.noise_sigma_counts * lsb / gain;
+  const double bandwidth = complex_sampling ? radar.waveform.sample_rate_hz : 0.5 * radar.waveform.sample_rate_hz;
+  s.noise_figure_db = 10 * std::log10(sigma_v * sigma_v / (radar.hardware.system_impedance_ohm * kBoltzmann * kNoiseTemperature * bandwidth));
+
+  const double samples = static_cast<double>(values) / (complex_sampling ? 2.0 : 1.0);
+  s.rms_counts = std::sqrt(sum_sq / samples);
+  s.peak_counts = peak;
+  s.rms_dbfs = 20 * std::log10(std::max(s.rms_counts, 1e-30) / code_max);
+  s.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(values);
+
+  // Leakage: near-range static power less the noise it holds, as a tone amplitude.
+  const double cell_noise = 2 * sigma2 * NL * enbw_r * enbw_d;
+  const int near_bins = 2 * o.near_range_bins - 1;
+  double mean_near = 0;
+  for (const auto& fr : near_power)
+    for (double p : fr) mean_near += p;
+  mean_near /= static_cast<double>(near_power.size() * C);
+  const double tone_power = (mean_near - near_bins * cell_noise) / (NL * NL * enbw_r);
+  s.leakage_over_noise_db = 10 * std::log10(mean_near / near_bins / cell_noise);
+  s.leakage_amplitude_counts = tone_power > 0 ? std::sqrt(tone_power) : 0.0;
+  const bool leakage = tone_power > 0;
+  s.tx_rx_leakage_db = leakage ? 20 * std::log10(s.leakage_amplitude_counts * lsb / gain / leakage_amplitude_v(radar, 0.0)) : 0.0;
+
+  // Channel errors from static cells well above the noise.
+  std::vector<cvec> cells;
+  for (std::size_t fi = 0; fi < frames.size(); ++fi)
+    for (std::size_t i = 0; i < static_cells[fi].size(); ++i)
+      if (static_scores[fi][i] >= static_cast<double>(C) * cell_noise * std::pow(10.0, kMinCellSnrDb / 10))
+        cells.push_back(static_cells[fi][i]);
+  s.channel_cells = static_cast<int>(cells.size());
+  if (!cells.empty()) {
+    const auto va = radar.virtual_array();
+    std::vector<double> xl(C);
+    for (std::size_t c = 0; c < C; ++c) xl[c] = va[c].position_m[0] / radar.wavelength_m();
+    const cvec g = fit_channels(cells, xl, o.iterations);
+    double mean_db = 0;
+    for (const auto& v : g) mean_db += 20 * std::log10(std::abs(v));
+    mean_db /= static_cast<double>(C);
+    for (const auto& v : g) {
+      s.channel_gains_db.push_back(20 * std::log10(std::abs(v)) - mean_db);
+      s.channel_phases_deg.push_back(std::arg(v / g[0]) * 180.0 / kPi);
+    }
+  }
+
+  s.options.scene_hardware = false;
+  HardwareOptions& h = s.options.hardware;
+  // A negative fitted figure (the device has more gain than the radar JSON says) cannot be expressed: 0 dB.
+  h.noise_figure_db = std::max(0.0, s.noise_figure_db);
+  h.leakage = leakage;
+  if (leakage) h.tx_rx_leakage_db = s.tx_rx_leakage_db;
+  h.channel_errors = false;
+  h.channel_gains_db = s.channel_gains_db;
+  h.channel_phases_deg = s.channel_phases_deg;
+  return s;
+}
+
+std::string hardware_fit_report_json(const HardwareFitSummary& s) {
+  nlohmann::json j;
+  j["frames"] = s.frames;
+  j["noise_sigma_counts"] = s.noise_sigma_counts;
+  j["noise_figure_db"] = s.noise_figure_db;
+  j["noise_floor_vs_range_db"] = s.noise_floor_vs_range_db;
+  j["rms_counts"] = s.rms_counts;
+  j["peak_counts"] = s.peak_counts;
+  j["rms_dbfs"] = s.rms_dbfs;
+  j["clipped_fraction"] = s.clipped_fraction;
+  j["leakage_amplitude_counts"] = s.leakage_amplitude_counts;
+  j["leakage_over_noise_db"] = s.leakage_over_noise_db;
+  j["tx_rx_leakage_db"] = s.tx_rx_leakage_db;
+  j["channel_gains_db"] = s.channel_gains_db;
+  j["channel_phases_deg"] = s.channel_phases_deg;
+  j["channel_cells"] = s.channel_cells;
+  j["options"] = nlohmann::json::parse(sim_options_to_json(s.options));
+  return j.dump(2) + "\n";
+}
+
+}  // namespace r2s2::sim

@@ -1,0 +1,226 @@
+// The explicit per-channel gains of HardwareOptions, and fit_hardware() recovering known hardware from
+// frames made with it: analytic point-target cubes (test_util.h) through apply_hardware().
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <cstdlib>
+
+#include "core/test_util.h"
+#include "r2s2/core/capture.h"
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/core/ti_import.h"
+#include "r2s2/sim/hardware_fit.h"
+#include "r2s2/sim/sim_options.h"
+#include "r2s2/sim/synthesis.h"
+#include "sim/sim_test_util.h"
+
+namespace r2s2::test {
+namespace {
+
+using sim::apply_hardware;
+using sim::HardwareOptions;
+
+HardwareOptions ideal_receiver() {
+  HardwareOptions h;
+  h.thermal_noise = false;
+  h.phase_noise = false;
+  h.quantisation = false;
+  h.leakage = false;
+  return h;
+}
+
+std::vector<double> ramp(std::size_t n, double start, double step) {
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = start + step * static_cast<double>(i);
+  return v;
+}
+
+TEST(HardwareChannels, ExplicitGainsAndPhasesScaleEachChannel) {
+  const RadarConfig radar = load_radar_config(preset("awr1843-usrr"));
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  AdcCube clean = empty_cube(radar);
+  PointTarget t;
+  t.amplitude = 1e-3;
+  t.azimuth_rad = 0.2;
+  add_point_target(clean, radar, t);
+  HardwareOptions h = ideal_receiver();
+  h.channel_gains_db = ramp(C, -1.0, 0.25);
+  h.channel_phases_deg = ramp(C, 10.0, -7.0);
+  AdcCube out = clean;
+  apply_hardware(out, radar, h, 1, 2);
+  const double counts_per_volt = std::pow(10.0, radar.hardware.receiver_gain_db / 20.0) /
+                                 (radar.hardware.adc_full_scale_v / std::pow(2.0, radar.hardware.adc_bits - 1));
+  // float32 cubes: the ratio of two single-precision samples is good to a few ulps of its size.
+  constexpr double kRelTol = 1e-5;
+  for (std::size_t c = 0; c < C; ++c) {
+    const std::complex<double> expected =
+        std::polar(std::pow(10.0, h.channel_gains_db[c] / 20.0), h.channel_phases_deg[c] * kDeg) * counts_per_volt;
+    const std::complex<double> ratio = std::complex<double>(out(c, 3, 17)) / std::complex<double>(clean(c, 3, 17));
+    EXPECT_NEAR(std::abs(ratio / expected - 1.0), 0.0, kRelTol) << "channel " << c;
+  }
+  h.channel_gains_db.pop_back();
+  EXPECT_THROW(apply_hardware(out, radar, h, 1, 2), Error);
+}
+
+TEST(HardwareChannels, SimOptionsJsonReadsAndWritesTheLists) {
+  const std::string text = R"({"scene_hardware": false, "hardware": {"channel_gains_db": [0.5, -0.5],
+                               "channel_phases_deg": [0, 30]}})";
+  const sim::SimOptions o = sim::sim_options_from_json(text, "inline");
+  EXPECT_EQ(o.hardware.channel_gains_db, (std::vector<double>{0.5, -0.5}));
+  EXPECT_EQ(o.hardware.channel_phases_deg, (std::vector<double>{0.0, 30.0}));
+  const sim::SimOptions back = sim::sim_options_from_json(sim::sim_options_to_json(o), "round trip");
+  EXPECT_EQ(back.hardware.channel_gains_db, o.hardware.channel_gains_db);
+  EXPECT_EQ(back.hardware.channel_phases_deg, o.hardware.channel_phases_deg);
+  EXPECT_FALSE(back.scene_hardware);
+  EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gains_db": 1}})", "inline"), Error);
+  EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gains_db": ["a"]}})", "inline"), Error);
+  EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gain_db": [1]}})", "inline"), Error);
+}
+
+// Frames of static and moving point targets through the hardware model with known parameters; the fit
+// must find them again and its options must reproduce them.
+class HardwareFit : public ::testing::Test {
+ protected:
+  static constexpr int kFrames = 4;
+  static constexpr double kNoiseFigureDb = 18.0;
+  static constexpr double kLeakageDb = -20.0;
+
+  void SetUp() override {
+    radar_ = load_radar_config(preset("awr1843-usrr"));
+    const std::size_t C = static_cast<std::size_t>(radar_.num_virtual_channels());
+    truth_ = ideal_receiver();
+    truth_.thermal_noise = true;
+    truth_.noise_figure_db = kNoiseFigureDb;
+    truth_.quantisation = true;
+    truth_.leakage = true;
+    truth_.tx_rx_leakage_db = kLeakageDb;
+    // Tx-like phase steps and an Rx ripple: no linear ramp across the array (which the fit cannot see).
+    for (std::size_t c = 0; c < C; ++c) {
+      const double tx = static_cast<double>(c / 4), rx = static_cast<double>(c % 4);
+      truth_.channel_gains_db.push_back(0.8 * std::cos(1.3 * static_cast<double>(c)));
+      truth_.channel_phases_deg.push_back(25.0 * tx * tx - 12.0 * ((rx == 3) ? 1.0 : 0.0));
+    }
+    DatasetManifest m;
+    m.radar = radar_;
+    m.provenance_json = R"({"kind": "analytic-test"})";
+    const double sigma = sim::thermal_noise_sigma_v(radar_, kNoiseFigureDb);
+    for (int i = 0; i < kFrames; ++i) {
+      AdcCube cube = empty_cube(radar_);
+      const double az[] = {-0.35, 0.05, 0.4};
+      for (int k = 0; k < 3; ++k) {  // static reflectors, 40-50 dB above the noise per sample
+        PointTarget t;
+        t.range_m = 3.0 + 4.0 * k + 0.3 * i;
+        t.azimuth_rad = az[k] + 0.02 * i;
+        t.amplitude = sigma * (150.0 + 60.0 * k);
+        t.phase_rad = 1.1 * k + 0.7 * i;
+        add_point_target(cube, radar_, t);
+      }
+      PointTarget mover;
+      mover.range_m = 20.0 - i;
+      mover.velocity_mps = 2.0;
+      mover.amplitude = sigma * 100.0;
+      add_point_target(cube, radar_, mover);
+      apply_hardware(cube, radar_, truth_, 100 + static_cast<std::uint64_t>(i), 7);
+      write_dataset_frame(dir_.path(), radar_, i, cube);
+      DatasetFrame f;
+      f.index = i;
+      f.group = "g";
+      m.frames.push_back(f);
+    }
+    save_dataset_manifest(dir_.path(), m);
+  }
+  ScratchDir dir_{"hardware_fit"};
+  RadarConfig radar_;
+  HardwareOptions truth_;
+};
+
+TEST_F(HardwareFit, RecoversNoiseLeakageAndChannelErrors) {
+  sim::HardwareFitOptions o;
+  o.threads = 1;
+  const sim::HardwareFitSummary s = sim::fit_hardware(dir_.path(), radar_, o);
+  EXPECT_EQ(s.frames, kFrames);
+  // The median of ~300 exponential cells per range bin over ~500 bins: a few hundredths of a dB; target
+  // sidelobes and quantisation (LSB^2/12, 0.1% of the noise power here) add less.
+  constexpr double kNoiseFigureTolDb = 0.15;
+  EXPECT_NEAR(s.noise_figure_db, kNoiseFigureDb, kNoiseFigureTolDb);
+  // The tone sits at 0.46 of a range bin: the +-2 bins summed hold all but ~2% of its Hann-windowed
+  // energy (0.1 dB); the noise subtracted is 20 dB under it.
+  constexpr double kLeakageTolDb = 0.3;
+  EXPECT_NEAR(s.tx_rx_leakage_db, kLeakageDb, kLeakageTolDb);
+  EXPECT_GT(s.leakage_over_noise_db, 10.0);
+  // Channel errors: 12 static cells at 40+ dB SNR; residual target overlap (sidelobes of the other
+  // reflectors, the TX2 channels' elevation offset at zero elevation is nil) bounds the error.
+  constexpr double kGainTolDb = 0.1, kPhaseTolDeg = 1.0;
+  ASSERT_EQ(s.channel_gains_db.size(), truth_.channel_gains_db.size());
+  double mean_true = 0;
+  for (double g : truth_.channel_gains_db) mean_true += g;
+  mean_true /= static_cast<double>(truth_.channel_gains_db.size());
+  // Compare phases after removing the best-fit linear ramp over x (not identifiable) and the offset.
+  const auto va = radar_.virtual_array();
+  std::vector<double> diff, x;
+  for (std::size_t c = 0; c < s.channel_phases_deg.size(); ++c) {
+    EXPECT_NEAR(s.channel_gains_db[c], truth_.channel_gains_db[c] - mean_true, kGainTolDb) << "channel " << c;
+    double d = s.channel_phases_deg[c] - (truth_.channel_phases_deg[c] - truth_.channel_phases_deg[0]);
+    d = std::remainder(d, 360.0);
+    diff.push_back(d);
+    x.push_back(va[c].position_m[0]);
+  }
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(x.size());
+  for (std::size_t c = 0; c < x.size(); ++c) sx += x[c], sy += diff[c], sxx += x[c] * x[c], sxy += x[c] * diff[c];
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), offset = (sy - slope * sx) / n;
+  for (std::size_t c = 0; c < x.size(); ++c)
+    EXPECT_NEAR(diff[c] - (offset + slope * x[c]), 0.0, kPhaseTolDeg) << "channel " << c;
+}
+
+TEST_F(HardwareFit, OptionsRoundTripIntoSimOptions) {
+  sim::HardwareFitOptions o;
+  o.threads = 1;
+  o.max_frames = 2;
+  const sim::HardwareFitSummary s = sim::fit_hardware(dir_.path(), radar_, o);
+  EXPECT_EQ(s.frames, 2);
+  const std::string path = dir_.file("fit.json");
+  write_text_atomic(path, sim::sim_options_to_json(s.options));
+  const sim::SimOptions back = sim::load_sim_options(path);
+  EXPECT_FALSE(back.scene_hardware);
+  EXPECT_EQ(back.hardware.noise_figure_db, s.options.hardware.noise_figure_db);
+  EXPECT_EQ(back.hardware.tx_rx_leakage_db, s.options.hardware.tx_rx_leakage_db);
+  EXPECT_EQ(back.hardware.leakage, s.options.hardware.leakage);
+  EXPECT_EQ(back.hardware.channel_gains_db, s.channel_gains_db);
+  EXPECT_EQ(back.hardware.channel_phases_deg, s.channel_phases_deg);
+  EXPECT_FALSE(back.hardware.channel_errors);
+  // The report carries the same options.
+  EXPECT_NE(sim::hardware_fit_report_json(s).find("\"noise_figure_db\""), std::string::npos);
+  // A radar of another shape is refused.
+  RadarConfig other = radar_;
+  other.waveform.samples_per_chirp = 256;
+  EXPECT_THROW(sim::fit_hardware(dir_.path(), other, o), Error);
+}
+
+// The real recording, when present: three frames imported, fitted; the fit gives a plausible device.
+TEST(HardwareFitReal, FitsTheRoadRecordingWhenPresent) {
+  const char* env = std::getenv("R2S2_REAL_DATA");
+  const std::string root = env ? env : source_dir() + "/../shared/realdata";
+  const std::string input = root + "/awr1843-road/radar";
+  if (!file_exists(input + "/6000.bin"))
+    GTEST_SKIP() << "real data absent: no " << input << "/6000.bin (set R2S2_REAL_DATA); the synthetic fit tests cover the method";
+  ScratchDir dir("hardware_fit_real");
+  ImportOptions io;
+  io.input_dir = input;
+  io.max_frames = 3;
+  io.threads = 1;
+  import_capture(load_capture_description(source_dir() + "/configs/captures/awr1843-road.json"), dir.path(), io);
+  sim::HardwareFitOptions o;
+  o.threads = 1;
+  const sim::HardwareFitSummary s = sim::fit_hardware(dir.path(), load_radar_config(preset("awr1843-usrr")), o);
+  EXPECT_EQ(s.frames, 3);
+  EXPECT_GT(s.noise_sigma_counts, 0.0);
+  EXPECT_EQ(s.channel_gains_db.size(), 12u);
+  EXPECT_GT(s.channel_cells, 0);
+}
+
+}  // namespace
+}  // namespace r2s2::test

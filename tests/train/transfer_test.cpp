@@ -1,0 +1,99 @@
+// run_transfer on tiny analytic datasets: the rows, budgets and files it promises.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/train/transfer.h"
+#include "train_test_util.h"
+
+namespace r2s2::train {
+namespace {
+
+TrainConfig tiny_transfer_config() {
+  TrainConfig c;
+  c.seed = 3;
+  c.epochs = 1;
+  c.batch_size = 4;
+  c.threads = 1;
+  c.model.width = 4;
+  c.model.depth = 1;
+  c.model.embed_dim = 4;
+  c.model.heads = 1;
+  c.data.loader_threads = 1;
+  c.data.prefetch_batches = 2;
+  return c;
+}
+
+TEST(Transfer, ParsesBudgets) {
+  EXPECT_EQ(parse_budgets("5,10,25,all"), (std::vector<int>{5, 10, 25, 0}));
+  EXPECT_EQ(parse_budgets("all"), (std::vector<int>{0}));
+  EXPECT_THROW(parse_budgets("5,x"), Error);
+  EXPECT_THROW(parse_budgets("0"), Error);
+  EXPECT_THROW(parse_budgets(""), Error);
+}
+
+TEST(Transfer, WritesOneRowPerModelAndBudget) {
+  const RadarConfig radar = test::tiny_radar();
+  test::TinyDatasetSpec spec;
+  spec.train_frames = 6;
+  spec.val_frames = 2;
+  const std::string sim = test::write_tiny_dataset(test::temp_dir("transfer_sim"), radar, spec);
+  spec.seed = 31;
+  spec.noise_power = 1e-2;  // a "real" domain: other targets, more noise
+  const std::string real_train = test::write_tiny_dataset(test::temp_dir("transfer_real_train"), radar, spec);
+  spec.seed = 32;
+  spec.train_frames = 3;
+  spec.val_frames = 0;
+  const std::string real_test = test::write_tiny_dataset(test::temp_dir("transfer_real_test"), radar, spec);
+
+  TransferOptions o;
+  o.sim_dir = sim;
+  o.real_train_dir = real_train;
+  o.real_test_dir = real_test;
+  o.out_dir = test::temp_dir("transfer_out");
+  o.task = TaskKind::Sparse;
+  o.budgets = {2, 0};
+  o.config = tiny_transfer_config();
+  o.diagnostics_frames = 2;
+  o.threads = 1;
+  o.quiet = true;
+  const TransferSummary s = run_transfer(o);
+  EXPECT_EQ(s.task, "sparse");
+  EXPECT_EQ(s.real_test_frames, 3);
+  EXPECT_EQ(s.sim_val_frames, 2);
+
+  const auto j = nlohmann::json::parse(read_text_file(o.out_dir + "/transfer.json"));
+  // Expected rows: 4 baselines, sim-only, then per budget the fine-tuned model (and at "all" first the
+  // real-only model; real_only_per_budget is off by default).
+  const std::vector<std::pair<std::string, nlohmann::json>> want = {
+      {"zero_fill", nullptr}, {"linear", nullptr},    {"cubic", nullptr},        {"burg", nullptr},
+      {"sim_only", nullptr},  {"sim_finetuned", 2}, {"real_only", "all"}, {"sim_finetuned", "all"}};
+  ASSERT_EQ(j["rows"].size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const auto& row = j["rows"][i];
+    EXPECT_EQ(row["model"], want[i].first) << i;
+    EXPECT_EQ(row["budget"], want[i].second) << i;
+    for (const char* where : {"real", "sim_val"})
+      for (const char* key : {"rd_l1", "rd_psnr_db", "bf_l1", "bf_psnr_db"})
+        EXPECT_TRUE(row[where][key].is_number()) << row["model"] << " " << where << "." << key;
+  }
+  EXPECT_EQ(j["rows"][5]["real_train_frames"], 2);  // sim_finetuned at budget 2
+  EXPECT_EQ(j["rows"][6]["real_train_frames"], 6);  // real_only at "all"
+  EXPECT_EQ(j["rows"][7]["real_train_frames"], 6);  // sim_finetuned at "all"
+  // Zero-fill leaves the predicted channels empty: relative L1 of exactly 1 on both domains.
+  constexpr double kTol = 1e-9;
+  EXPECT_NEAR(j["rows"][0]["real"]["rd_l1"].get<double>(), 1.0, kTol);
+  EXPECT_NEAR(j["rows"][0]["sim_val"]["rd_l1"].get<double>(), 1.0, kTol);
+  ASSERT_EQ(j["plots"].size(), 6u);
+  for (const auto& p : j["plots"]) EXPECT_TRUE(file_exists(p.get<std::string>())) << p;
+  EXPECT_TRUE(file_exists(o.out_dir + "/transfer.md"));
+
+  TransferOptions bad = o;
+  bad.task = TaskKind::Missing;
+  EXPECT_THROW(run_transfer(bad), Error);
+}
+
+}  // namespace
+}  // namespace r2s2::train
