@@ -13,10 +13,10 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 R2S2=${R2S2:-$ROOT/build/tools/r2s2}
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
 OUT=${1:-$ROOT/build/transfer-bench}
-SCENES=${SCENES:-6}
+SCENES=${SCENES:-4}
 FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-4}
-EPOCHS=${EPOCHS:-4}
-FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-3}
+EPOCHS=${EPOCHS:-3}
+FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-2}
 BUDGETS=${BUDGETS:-5,10,all}
 TASKS=${TASKS:-superres sparse}
 THREADS=${THREADS:-2}
@@ -48,7 +48,8 @@ for task in $TASKS; do
   stamp "transfer $task"
   rm -rf "$OUT/$task"
   "$R2S2" transfer --sim "$OUT/sim" --real-train "$OUT/real_train" --real-test "$OUT/real_test" --task "$task" \
-    --out "$OUT/$task" --budgets "$BUDGETS" --epochs "$EPOCHS" --finetune-epochs "$FINETUNE_EPOCHS" \
+    --out "$OUT/$task" --budgets "$BUDGETS" --config "$ROOT/bench/transfer/train.json" --epochs "$EPOCHS" \
+    --finetune-epochs "$FINETUNE_EPOCHS" \
     --threads "$THREADS" --real-only-at-all-budgets >/dev/null
 done
 stamp "done"

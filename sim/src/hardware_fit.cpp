@@ -172,9 +172,15 @@ HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfi
     }
   }
 
-  // Noise floor: per range bin the median over frames; overall the median over range bins from min_range_bin.
+  // Noise floor: per range bin the mean over frames; overall the median over range bins from min_range_bin.
   std::vector<double> sigma2_vs_range(static_cast<std::size_t>(R));
-  for (int r = 0; r < R; ++r) sigma2_vs_range[static_cast<std::size_t>(r)] = median_of(floor_per_frame[static_cast<std::size_t>(r)]) / (2 * NL * enbw_r * enbw_d);
+  // Mean over frames, not median: an upper median of a handful of noisy per-frame estimates is biased high.
+  for (int r = 0; r < R; ++r) {
+    const auto& v = floor_per_frame[static_cast<std::size_t>(r)];
+    double mean = 0;
+    for (double x : v) mean += x;
+    sigma2_vs_range[static_cast<std::size_t>(r)] = mean / static_cast<double>(v.size()) / (2 * NL * enbw_r * enbw_d);
+  }
   std::vector<double> far(sigma2_vs_range.begin() + o.min_range_bin, sigma2_vs_range.end());
   const double sigma2 = median_of(far);
   if (!(sigma2 > 0) || !std::isfinite(sigma2))
