@@ -7,7 +7,7 @@
 #   bench/transfer/run.sh [OUT]     (default OUT: build/transfer-bench)
 #
 # Environment: R2S2 (binary, default build/tools/r2s2), R2S2_REAL_DATA (default ../shared/realdata beside
-# the repository), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS.
+# the repository), RESULTS_ONLY (set: only rewrite the docs from OUT), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 R2S2=${R2S2:-$ROOT/build/tools/r2s2}
@@ -29,6 +29,7 @@ if [ ! -f "$REAL/awr1843-road/radar/6000.bin" ]; then
 fi
 mkdir -p "$OUT"
 start=$(date +%s)
+if [ -z "${RESULTS_ONLY:-}" ]; then  # RESULTS_ONLY=1: only rewrite docs/transfer.md from an existing OUT
 stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
 
 stamp "import real frames, split by time"
@@ -53,7 +54,9 @@ for task in $TASKS; do
     --threads "$THREADS" --real-only-at-all-budgets >/dev/null
 done
 stamp "done"
-elapsed=$(( $(date +%s) - start ))
+echo $(( $(date +%s) - start )) > "$OUT/elapsed_s"
+fi
+elapsed=$(cat "$OUT/elapsed_s" 2>/dev/null || echo "?")
 
 # Results section of docs/transfer.md (between the markers), plots copied beside it.
 mkdir -p "$ROOT/docs/transfer"
