@@ -1,6 +1,8 @@
 #include "r2s2/core/parallel.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -13,31 +15,108 @@ int default_thread_count() {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
+namespace {
+
+// A persistent worker pool: starting threads on every parallel_for cost tens of microseconds per call,
+// which dominated small per-frame chains. Workers never wait on other pool work (nested calls run inline),
+// so the pool cannot deadlock.
+class Pool {
+ public:
+  static Pool& instance() {
+    static Pool pool;
+    return pool;
+  }
+
+  void ensure_workers(std::size_t count) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    while (workers_.size() < count) workers_.emplace_back([this] { work(); });
+  }
+
+  void submit(std::function<void()> task) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      tasks_.push_back(std::move(task));
+    }
+    ready_.notify_one();
+  }
+
+  static bool on_worker() { return worker_flag(); }
+
+  ~Pool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopping_ = true;
+    }
+    ready_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+
+ private:
+  static bool& worker_flag() {
+    thread_local bool flag = false;
+    return flag;
+  }
+
+  void work() {
+    worker_flag() = true;
+    while (true) {
+      std::function<void()> task;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        ready_.wait(lock, [this] { return stopping_ || !tasks_.empty(); });
+        if (stopping_ && tasks_.empty()) return;
+        task = std::move(tasks_.front());
+        tasks_.pop_front();
+      }
+      task();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<std::function<void()>> tasks_;
+  std::vector<std::thread> workers_;
+  bool stopping_ = false;
+};
+
+}  // namespace
+
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& body) {
   if (n == 0) return;
   std::size_t t = static_cast<std::size_t>(threads <= 0 ? default_thread_count() : threads);
   t = std::min(t, n);
-  if (t <= 1) {
+  if (t <= 1 || Pool::on_worker()) {
     body(0, n);
     return;
   }
-  std::vector<std::thread> pool;
+  // The same fixed chunks as ever: results never depend on which thread runs a chunk.
+  const std::size_t chunk = (n + t - 1) / t;
+  std::vector<std::pair<std::size_t, std::size_t>> ranges;
+  for (std::size_t begin = 0; begin < n; begin += chunk) ranges.emplace_back(begin, std::min(n, begin + chunk));
+
+  std::mutex done_mutex;
+  std::condition_variable done_cv;
+  std::size_t pending = ranges.size() - 1;
   std::exception_ptr first_error;
-  std::mutex error_mutex;
-  std::size_t chunk = (n + t - 1) / t;
-  for (std::size_t w = 0; w < t; ++w) {
-    std::size_t begin = w * chunk, end = std::min(n, begin + chunk);
-    if (begin >= end) break;
-    pool.emplace_back([&, begin, end] {
-      try {
-        body(begin, end);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!first_error) first_error = std::current_exception();
-      }
+  auto run = [&](std::size_t i) {
+    try {
+      body(ranges[i].first, ranges[i].second);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(done_mutex);
+      if (!first_error) first_error = std::current_exception();
+    }
+  };
+  Pool& pool = Pool::instance();
+  pool.ensure_workers(ranges.size() - 1);
+  for (std::size_t i = 1; i < ranges.size(); ++i)
+    pool.submit([&, i] {
+      run(i);
+      std::lock_guard<std::mutex> lock(done_mutex);
+      if (--pending == 0) done_cv.notify_one();
     });
-  }
-  for (auto& th : pool) th.join();
+  run(0);
+  std::unique_lock<std::mutex> lock(done_mutex);
+  done_cv.wait(lock, [&] { return pending == 0; });
   if (first_error) std::rethrow_exception(first_error);
 }
 
