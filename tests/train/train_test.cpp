@@ -23,17 +23,8 @@ namespace r2s2::train {
 namespace {
 
 TrainConfig tiny_config() {
-  TrainConfig c;
-  c.seed = 5;
-  c.epochs = 2;
-  c.batch_size = 4;
-  c.threads = 1;  // one LibTorch thread: OpenMP barriers crawl when the 2 test cores are shared
+  TrainConfig c = test::tiny_train_config(5, 2);
   c.log_every_steps = 1;
-  c.model.width = 4;
-  c.model.depth = 1;
-  c.model.embed_dim = 4;
-  c.model.heads = 1;
-  c.data.loader_threads = 1;
   c.data.prefetch_batches = 2;
   return c;
 }

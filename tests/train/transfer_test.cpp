@@ -12,16 +12,7 @@ namespace r2s2::train {
 namespace {
 
 TrainConfig tiny_transfer_config() {
-  TrainConfig c;
-  c.seed = 3;
-  c.epochs = 1;
-  c.batch_size = 4;
-  c.threads = 1;
-  c.model.width = 4;
-  c.model.depth = 1;
-  c.model.embed_dim = 4;
-  c.model.heads = 1;
-  c.data.loader_threads = 1;
+  TrainConfig c = test::tiny_train_config(3, 1);
   c.data.prefetch_batches = 2;
   return c;
 }
