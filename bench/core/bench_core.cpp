@@ -66,19 +66,37 @@ int main(int argc, char** argv) {
   write_cube_npy(out + "/rd.npy", rdp.process(cube));
 
   // Full chain, without the bird's-eye resampling and detection angle estimation extras beyond FFT.
+  // A streaming loop: the cubes and maps are reused from frame to frame.
   RangeDopplerCube rd = rdp.process(cube);
+  RdaCube beams;
+  RangeAzimuthMap ra;
+  BeamformOptions bo = o.beamform;
+  bo.threads = threads;
+  CfarOptions co = o.detection.cfar;
+  co.looks = cfg.num_virtual_channels();
+  co.threads = threads;
   const double chain_fps = rate(
       [&] {
         rdp.process_into(cube, rd);
-        RdaCube beams = fft_beamform(rd, cfg, o.beamform);
-        RangeAzimuthMap ra = range_azimuth_power(beams);
-        CfarOptions co = o.detection.cfar;
-        co.looks = cfg.num_virtual_channels();
-        CfarResult det = cfar_2d(range_doppler_power(rd), co);
-        (void)ra;
+        fft_beamform_into(rd, cfg, bo, beams, &ra);
+        CfarResult det = cfar_2d(range_doppler_power(rd, threads), co);
         (void)det;
       },
       secs);
+
+  // Per-stage times (same threads), so a regression can be traced to its stage.
+  RdaCube stage_beams;
+  Array2<float> stage_power;
+  CfarOptions stage_cfar = o.detection.cfar;
+  stage_cfar.looks = cfg.num_virtual_channels();
+  stage_cfar.threads = threads;
+  BeamformOptions stage_bf = o.beamform;
+  stage_bf.threads = threads;
+  const double t_rd = 1.0 / rate([&] { rdp.process_into(cube, rd); }, secs / 4);
+  const double t_bf = 1.0 / rate([&] { fft_beamform_into(rd, cfg, stage_bf, stage_beams); }, secs / 4);
+  const double t_ra = 1.0 / rate([&] { fft_beamform_into(rd, cfg, stage_bf, stage_beams, &ra); }, secs / 4) - t_bf;
+  const double t_pw = 1.0 / rate([&] { stage_power = range_doppler_power(rd, threads); }, secs / 4);
+  const double t_cf = 1.0 / rate([&] { (void)cfar_2d(stage_power, stage_cfar); }, secs / 4);
 
   // FFTW alone: the same batched transforms on ready buffers, one channel per thread chunk.
   const int C = cfg.num_virtual_channels(), M = cfg.waveform.chirp_loops_per_frame, S = cfg.waveform.samples_per_chirp;
@@ -138,7 +156,7 @@ int main(int argc, char** argv) {
   meta["alpha"] = 10.0;
   write_text_atomic(out + "/meta.json", meta.dump(1));
   nlohmann::json result = {{"radar", cfg.name}, {"threads", threads}, {"chain_fps", chain_fps}, {"fftw_only_fps", fftw_fps},
-                           {"ula_channels", ula}};
+                           {"ula_channels", ula}, {"stage_ms", {{"range_doppler", 1e3 * t_rd}, {"beamform", 1e3 * t_bf}, {"range_azimuth_fused", 1e3 * t_ra}, {"rd_power", 1e3 * t_pw}, {"cfar", 1e3 * t_cf}}}};
   std::cout << result.dump() << std::endl;
   return 0;
 }

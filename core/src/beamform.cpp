@@ -23,6 +23,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxAzimuthBins = 1 << 16;
 // Cells per batched FFT call in fft_beamform: big enough to amortise the call, small enough to stay in cache.
 constexpr int kFftBlockCells = 512;
+// Per-thread gather buffers up to this many elements (4 MiB) are kept between calls; larger ones are freed.
+constexpr std::size_t kRetainedScratchElements = std::size_t{1} << 19;
 // Single-cell estimators search a grid with at least this many points per array element before refining.
 constexpr int kSearchPointsPerElement = 16;
 // Golden-section steps: shrinks a one-grid-step bracket by 0.618^60 ~ 3e-13, below double angle noise.
@@ -395,7 +397,8 @@ RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& config, cons
   return out;
 }
 
-void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& o, RdaCube& out) {
+void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& o, RdaCube& out,
+                       RangeAzimuthMap* range_azimuth) {
   validate_beamform_options(o, config, BeamformerKind::Fft);
   check_cube(rd, config, "fft beamform");
   const UniformLine ula = require_ula(config, "fft beamform");
@@ -403,6 +406,7 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
   const int bins = fft_azimuth_bins(config, o);
   const std::size_t R = rd.dim(1), D = rd.dim(2), B = static_cast<std::size_t>(bins);
   if (out.dim(0) != R || out.dim(1) != D || out.dim(2) != B) out = RdaCube(R, D, B);
+  if (range_azimuth && (range_azimuth->rows() != R || range_azimuth->cols() != B)) *range_azimuth = RangeAzimuthMap(R, B);
 
   // Taper times exp(-j 2 pi h i / bins): shifts the spectrum by h = bins/2 so broadside lands at bin h.
   // The inverse (e^{+j}) transform is the forward one with its bins reversed: with the steering sign
@@ -416,18 +420,24 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
   // whatever the thread count, so results do not depend on it.
   const std::size_t block = std::max<std::size_t>(1, kFftBlockCells / D);
   const std::size_t blocks = (R + block - 1) / block;
+  const std::size_t scratch_size = block * D * B;
   parallel_for(blocks, o.threads, [&](std::size_t b0, std::size_t b1) {
+    // Zero-padded gather buffer, kept per thread: only the first n entries of each cell are ever written,
+    // so the padding is zeroed once per thread rather than once per block.
+    thread_local std::vector<cfloat, AlignedAllocator<cfloat>> scratch;
+    thread_local std::size_t scratch_stride = 0;
+    if (scratch.size() != scratch_size || scratch_stride != B) {
+      scratch.assign(scratch_size, cfloat(0, 0));
+      scratch_stride = B;
+    }
     for (std::size_t b = b0; b < b1; ++b) {
       const std::size_t r0 = b * block, r1 = std::min(R, r0 + block);
-      cfloat* dst = out.row(r0, 0);
       const std::size_t cells = (r1 - r0) * D;
-      if (B > static_cast<std::size_t>(n))
-        for (std::size_t c = 0; c < cells; ++c) std::fill(dst + c * B + n, dst + (c + 1) * B, cfloat(0, 0));
       for (int i = 0; i < n; ++i) {
         const cfloat w = weight[i];
         for (std::size_t r = r0; r < r1; ++r) {
           const cfloat* src = rd.row(static_cast<std::size_t>(ula.channels[i]), r);
-          cfloat* col = out.row(r, 0) + i;
+          cfloat* col = scratch.data() + (r - r0) * D * B + i;
           for (std::size_t d = 0; d < D; ++d) col[d * B] = src[d] * w;
         }
       }
@@ -435,7 +445,22 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
       l.n = bins;
       l.howmany = static_cast<int>(cells);
       l.in_dist = l.out_dist = bins;
-      fft_c2c(dst, dst, l, true);
+      cfloat* dst = out.row(r0, 0);
+      fft_c2c(scratch.data(), dst, l, true);
+      if (range_azimuth)  // fused while the block is in cache: saves a second pass over the whole cube
+        for (std::size_t r = r0; r < r1; ++r) {
+          float* p = range_azimuth->row(r);
+          std::fill(p, p + B, 0.0f);
+          for (std::size_t d = 0; d < D; ++d) {
+            const cfloat* v = out.row(r, d);
+            for (std::size_t k = 0; k < B; ++k) p[k] += std::norm(v[k]);
+          }
+        }
+    }
+    if (scratch.size() > kRetainedScratchElements) {
+      scratch.clear();
+      scratch.shrink_to_fit();
+      scratch_stride = 0;
     }
   });
 }
@@ -458,8 +483,12 @@ RangeAzimuthMap range_azimuth_power(const RdaCube& rda, int threads) {
 
 RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig& config, BeamformerKind kind,
                                   const BeamformOptions& o) {
-  if (kind == BeamformerKind::Fft || kind == BeamformerKind::Esprit)
-    return range_azimuth_power(fft_beamform(rd, config, o), o.threads);
+  if (kind == BeamformerKind::Fft || kind == BeamformerKind::Esprit) {
+    RdaCube beams;
+    RangeAzimuthMap map;
+    fft_beamform_into(rd, config, o, beams, &map);
+    return map;
+  }
   validate_beamform_options(o, config, kind);
   check_cube(rd, config, "range_azimuth_map");
   const std::size_t R = rd.dim(1), D = rd.dim(2);

@@ -1,6 +1,8 @@
 #include "r2s2/core/parallel.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -16,6 +18,30 @@ int default_thread_count() {
 }
 
 namespace {
+
+// After finishing work, workers and the caller poll for this long before sleeping: a per-frame chain issues
+// parallel_for calls microseconds apart, and a futex sleep/wake round trip costs more than that.
+constexpr std::chrono::microseconds kSpinBeforeSleep{100};
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// Polls `ready` until it holds or kSpinBeforeSleep has passed; returns whether it held.
+template <class Ready>
+bool spin_until(Ready&& ready) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int polls = 0;
+  while (!ready()) {
+    cpu_relax();
+    if (++polls % 64 == 0 && std::chrono::steady_clock::now() - t0 > kSpinBeforeSleep) return false;
+  }
+  return true;
+}
 
 // A persistent worker pool: starting threads on every parallel_for cost tens of microseconds per call,
 // which dominated small per-frame chains. Workers never wait on other pool work (nested calls run inline),
@@ -36,6 +62,7 @@ class Pool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       tasks_.push_back(std::move(task));
+      queued_.fetch_add(1, std::memory_order_release);
     }
     ready_.notify_one();
   }
@@ -46,6 +73,7 @@ class Pool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stopping_ = true;
+      stopping_flag_ = true;
     }
     ready_.notify_all();
     for (auto& w : workers_) w.join();
@@ -61,12 +89,14 @@ class Pool {
     worker_flag() = true;
     while (true) {
       std::function<void()> task;
+      spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stopping_flag_.load(); });
       {
         std::unique_lock<std::mutex> lock(mutex_);
         ready_.wait(lock, [this] { return stopping_ || !tasks_.empty(); });
         if (stopping_ && tasks_.empty()) return;
         task = std::move(tasks_.front());
         tasks_.pop_front();
+        queued_.fetch_sub(1, std::memory_order_relaxed);
       }
       task();
     }
@@ -77,6 +107,8 @@ class Pool {
   std::deque<std::function<void()>> tasks_;
   std::vector<std::thread> workers_;
   bool stopping_ = false;
+  std::atomic<std::size_t> queued_{0};  // tasks_.size(), readable without the lock (for spinning)
+  std::atomic<bool> stopping_flag_{false};
 };
 
 }  // namespace
@@ -96,7 +128,7 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
 
   std::mutex done_mutex;
   std::condition_variable done_cv;
-  std::size_t pending = ranges.size() - 1;
+  std::atomic<std::size_t> pending{ranges.size() - 1};
   std::exception_ptr first_error;
   auto run = [&](std::size_t i) {
     try {
@@ -115,8 +147,10 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
       if (--pending == 0) done_cv.notify_one();
     });
   run(0);
+  spin_until([&] { return pending.load(std::memory_order_acquire) == 0; });
+  // Always take the lock: a worker that has just decremented may still hold it, and the mutex lives here.
   std::unique_lock<std::mutex> lock(done_mutex);
-  done_cv.wait(lock, [&] { return pending == 0; });
+  done_cv.wait(lock, [&] { return pending.load(std::memory_order_acquire) == 0; });
   if (first_error) std::rethrow_exception(first_error);
 }
 

@@ -15,6 +15,17 @@ constexpr double kPi = 3.14159265358979323846;
 std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
   return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";
 }
+
+// Per-Doppler-bin phase exp(-j 2 pi f_D slot T_chirp) that undoes transmitter `slot`'s TDM delay.
+std::vector<cfloat> tdm_rotation(const RadarConfig& config, int slot, int doppler_bins) {
+  const double tc = config.chirp_period_s(), tl = config.loop_period_s();
+  std::vector<cfloat> rot(static_cast<std::size_t>(doppler_bins));
+  for (int k = 0; k < doppler_bins; ++k) {
+    const double fd = (k - doppler_bins / 2) / (doppler_bins * tl);
+    rot[static_cast<std::size_t>(k)] = std::polar(1.0f, static_cast<float>(-2.0 * kPi * fd * slot * tc));
+  }
+  return rot;
+}
 }  // namespace
 
 struct RangeDopplerProcessor::Impl {
@@ -25,6 +36,7 @@ struct RangeDopplerProcessor::Impl {
   std::vector<float> range_window;    // per sample
   std::vector<float> doppler_window;  // per chirp, with (-1)^m folded in when chirps is even (fftshift)
   bool shift_by_modulation = false;
+  std::vector<std::vector<cfloat>> tdm_rotation;  // per channel; empty when it needs none (slot 0 or disabled)
 };
 
 RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options)
@@ -45,6 +57,13 @@ RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const Ra
   if (m.shift_by_modulation)
     for (int c = 0; c < m.chirps; ++c)
       if (c % 2) m.doppler_window[c] = -m.doppler_window[c];
+  // TDM compensation is applied per channel right after its Doppler FFT, while the plane is in cache.
+  m.tdm_rotation.resize(static_cast<std::size_t>(m.channels));
+  if (options.compensate_tdm && config.num_tx_in_order() > 1) {
+    const std::vector<VirtualChannel> va = config.virtual_array();
+    for (std::size_t ch = 0; ch < va.size(); ++ch)
+      if (va[ch].tdm_slot != 0) m.tdm_rotation[ch] = tdm_rotation(config, va[ch].tdm_slot, m.chirps);
+  }
 }
 
 RangeDopplerProcessor::~RangeDopplerProcessor() = default;
@@ -132,9 +151,15 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
         for (int r = 0; r < R; ++r)
           for (int k = 0; k < M; ++k) out(ch, r, (k + half) % M) = shifted[static_cast<std::size_t>(r) * M + k];
       }
+      // 5. TDM compensation of this channel.
+      const std::vector<cfloat>& rot = m.tdm_rotation[ch];
+      if (!rot.empty())
+        for (int r = 0; r < R; ++r) {
+          cfloat* row = out.row(ch, static_cast<std::size_t>(r));
+          for (int k = 0; k < M; ++k) row[k] *= rot[static_cast<std::size_t>(k)];
+        }
     }
   });
-  if (m.options.compensate_tdm && m.config.num_tx_in_order() > 1) compensate_tdm_doppler(out, m.config);
 }
 
 void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config) {
@@ -143,14 +168,9 @@ void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config) {
   if (rd.dim(0) != va.size())
     throw Error("TDM compensation: cube has " + std::to_string(rd.dim(0)) + " channels, radar has " +
                 std::to_string(va.size()));
-  const double tc = config.chirp_period_s(), tl = config.loop_period_s();
-  std::vector<cfloat> rot(D);
   for (std::size_t ch = 0; ch < va.size(); ++ch) {
     if (va[ch].tdm_slot == 0) continue;
-    for (int k = 0; k < D; ++k) {
-      const double fd = (k - D / 2) / (D * tl);
-      rot[k] = std::polar(1.0f, static_cast<float>(-2.0 * kPi * fd * va[ch].tdm_slot * tc));
-    }
+    const std::vector<cfloat> rot = tdm_rotation(config, va[ch].tdm_slot, D);
     for (std::size_t r = 0; r < rd.dim(1); ++r) {
       cfloat* row = rd.row(ch, r);
       for (int k = 0; k < D; ++k) row[k] *= rot[k];

@@ -58,8 +58,10 @@ RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& conf
 // Scale: a unit plane wave on every element reads ULA-length at its bin (taper has unit mean).
 RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& options);
 // Same, writing into `out` (reshaped only when its shape differs), so a per-frame loop allocates nothing.
+// When `range_azimuth` is given it also receives range_azimuth_power(out), computed block by block while
+// the beams are still in cache (same values, no second pass over the cube).
 void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& options,
-                       RdaCube& out);
+                       RdaCube& out, RangeAzimuthMap* range_azimuth = nullptr);
 
 // Non-coherent range-azimuth power map: sum over Doppler of |RDA|^2, shape (range, azimuth bins).
 RangeAzimuthMap range_azimuth_power(const RdaCube& rda, int threads = 0);
