@@ -27,14 +27,14 @@ struct DemoArgs {
 
 // The main job's scale: default (under 10 minutes on 2 cores) and --quick (the report test).
 struct DemoScale {
-  int scenes, frames_per_scene, epochs, trials;
+  int scenes, frames_per_scene, epochs, batch_size, trials;
   double min_sep_deg, max_sep_deg, step_deg;
   std::vector<double> snr_db;
 };
 
 DemoScale scale_for(bool quick) {
-  if (quick) return {2, 2, 1, 3, 6.0, 30.0, 8.0, {30.0}};
-  return {8, 6, 10, 20, 1.5, 30.0, 1.5, {30.0}};
+  if (quick) return {2, 2, 1, 16, 3, 6.0, 60.0, 12.0, {30.0}};
+  return {24, 8, 12, 8, 20, 1.5, 60.0, 1.5, {30.0}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -94,6 +94,7 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   job.out_dir = a.out + "/dataset";
   job.seed = 1;
   job.validation_fraction = 0.25;
+  job.frame_rate_hz = 2.0;  // frames 0.5 s apart: more varied than consecutive 20 Hz frames for the same cost
   job.threads = threads;
   const sim::ProceduralDatasetSummary ds = sim::build_procedural_dataset(job);
   timings.push_back({"scenes + simulation", fmt(seconds_since(t0), 1)});
@@ -122,6 +123,10 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   to.config.task.kind = train::TaskKind::SuperResolution;
   to.config.task.input_count = 4;
   to.epochs = sc.epochs;
+  to.config.batch_size = sc.batch_size;
+  // A short run takes larger steps than the paper's 3.141e-4 (which assumes 30 epochs of thousands of frames).
+  to.config.optimizer.lr_start = 1e-3;
+  to.config.optimizer.lr_end = 1e-6;
   to.threads = threads;
   to.progress = false;
   const train::TrainSummary ts = train::train_model(to);

@@ -13,7 +13,7 @@ namespace {
 struct ResolutionArgs {
   std::string model, radar, out, snr = "10,20,30";
   int trials = 50, threads = 0;
-  double min_sep = 0.5, max_sep = 40, step = 0.5;
+  double min_sep = 0.5, max_sep = 70, step = 0.5;
   std::uint64_t seed = 1;
 };
 

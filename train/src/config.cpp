@@ -147,6 +147,7 @@ void read_data(ObjectReader r, DataConfig& d) {
   d.max_val_frames = r.get_or<int>("max_val_frames", d.max_val_frames);
   d.loader_threads = r.get_or<int>("loader_threads", d.loader_threads);
   d.prefetch_batches = r.get_or<int>("prefetch_batches", d.prefetch_batches);
+  d.augment = r.get_or<bool>("augment", d.augment);
   if (d.max_train_frames < 0) r.fail("max_train_frames", "must be >= 0 (0 = all)");
   if (d.max_val_frames < 0) r.fail("max_val_frames", "must be >= 0 (0 = all)");
   if (d.loader_threads < 1 || d.loader_threads > 256) r.fail("loader_threads", "must be in 1..256");
@@ -225,7 +226,8 @@ std::string train_config_to_json(const TrainConfig& c) {
             {"max_train_frames", c.data.max_train_frames},
             {"max_val_frames", c.data.max_val_frames},
             {"loader_threads", c.data.loader_threads},
-            {"prefetch_batches", c.data.prefetch_batches}};
+            {"prefetch_batches", c.data.prefetch_batches},
+            {"augment", c.data.augment}};
   if (c.data.normalization == NormalizationMode::Fixed) d["normalization_scale"] = c.data.normalization_scale;
   j["data"] = d;
   return j.dump(2) + "\n";

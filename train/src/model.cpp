@@ -65,6 +65,14 @@ R2S2NetImpl::R2S2NetImpl(const ModelSpec& spec) : spec_(spec) {
   pos_out = register_parameter("pos_out", torch::randn({n, e}) * 0.1);
   attn_out = register_module("attn_out", ChannelAttention(e, c.heads));
   outc = register_module("outc", torch::nn::Conv2d(torch::nn::Conv2dOptions(e, 2, 1)));
+  // Zero output layer: an untrained model predicts zeros, i.e. starts as the zero-fill baseline. Range-Doppler
+  // maps are mostly noise cells far below the input RMS, and a random O(1) output there makes eq. 3's L1 many
+  // times worse than zero-fill until training has driven it down.
+  {
+    torch::NoGradGuard no_grad;
+    outc->weight.zero_();
+    outc->bias.zero_();
+  }
   std::vector<std::int64_t> idx(spec.input_positions.begin(), spec.input_positions.end());
   input_index_ = torch::tensor(idx, torch::kLong);
 }

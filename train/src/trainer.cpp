@@ -125,15 +125,19 @@ void write_loss_curve(const std::string& path, const CheckpointInfo& info, int s
   write_line_plot(path, {steps, train, val}, "R2-S2 training loss", "epoch", "loss");
 }
 
+// Separates the augmentation seeds from the mask seeds drawn from the same (run seed, epoch, frame).
+constexpr std::uint64_t kAugmentStream = 0x61756d656e74ULL;
+
 std::vector<std::vector<LoadItem>> make_batches(const std::vector<int>& frames, int batch, int rank, int world,
-                                                std::uint64_t seed, int epoch) {
+                                                std::uint64_t seed, int epoch, bool augment) {
   std::vector<std::vector<LoadItem>> out;
   for (std::size_t start = 0; start < frames.size(); start += static_cast<std::size_t>(batch)) {
     std::vector<LoadItem> local;
     const std::size_t end = std::min(frames.size(), start + static_cast<std::size_t>(batch));
     for (std::size_t i = start; i < end; ++i)
       if (static_cast<int>((i - start) % static_cast<std::size_t>(world)) == rank)
-        local.push_back({frames[i], mask_seed(seed, epoch, frames[i]), 0});
+        local.push_back({frames[i], mask_seed(seed, epoch, frames[i]), 0,
+                         augment ? (mix64(mask_seed(seed, epoch, frames[i]) ^ kAugmentStream) | 1) : 0});
     out.push_back(std::move(local));
   }
   return out;
@@ -328,7 +332,7 @@ TrainSummary train_model(const TrainOptions& opt) {
     const auto epoch_start = Clock::now();
     std::vector<int> order = train_frames;
     seeded_shuffle(order, mix64(cfg.seed ^ (0x65706f6368ULL + static_cast<std::uint64_t>(epoch))));  // "epoch"
-    auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch);
+    auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch, cfg.data.augment);
     std::vector<int> global_sizes;
     for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
       global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));

@@ -74,6 +74,9 @@ struct DataConfig {
   int max_val_frames = 0;               // validate on at most this many frames (first by index); 0 = all
   int loader_threads = 2;               // frame-reading and RD-processing threads; default 2
   int prefetch_batches = 4;             // batches prepared ahead (bounds loader memory); default 4
+  bool augment = true;                  // training frames only: a seeded random global phase and, when the
+                                        // partition is mirror-symmetric, a seeded channel-order reversal
+                                        // (the mirrored scene). Both are exact symmetries of a ULA. Default on
 };
 
 struct TrainConfig {

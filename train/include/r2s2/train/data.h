@@ -41,6 +41,11 @@ double normalization_divisor(const RangeDopplerCube& ula_rd, const std::vector<b
                              const NormalizationSpec& spec);
 
 // A batch as plain float buffers (the trainer wraps them as tensors without copying).
+// Training augmentation of one ULA cube, drawn from `seed`: a uniform global phase, and (when the partition
+// maps onto itself under reversal) a channel-order reversal with probability 1/2.
+bool mirror_symmetric(const Partition& partition);
+void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint64_t seed);
+
 struct Batch {
   int size = 0, channels = 0, range_bins = 0, doppler_bins = 0;
   std::vector<float> data;    // (size, channels, 2, range, Doppler): normalised full ULA cube, real then imaginary
@@ -86,6 +91,7 @@ struct LoadItem {
   int frame = 0;               // dataset frame index
   std::uint64_t mask_seed = 0; // seeds the missing-channel mask (ignored by fixed partitions)
   int fixed_missing = 0;       // > 0: zero exactly this many channels (missing task evaluation)
+  std::uint64_t augment_seed = 0;  // != 0: augment this sample (DataConfig::augment), drawn from this seed
 };
 
 // Prepares batches in order on worker threads. At most `prefetch` batches exist at once (being built or
