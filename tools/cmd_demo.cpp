@@ -34,7 +34,7 @@ struct DemoScale {
 
 DemoScale scale_for(bool quick) {
   if (quick) return {2, 2, 1, 16, 3, 6.0, 60.0, 12.0, {30.0}};
-  return {24, 8, 12, 8, 20, 1.5, 60.0, 1.5, {30.0}};
+  return {24, 8, 20, 8, 20, 1.5, 60.0, 1.5, {30.0}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {

@@ -1,12 +1,36 @@
 #include "torch_util.h"
 
+#include <cstdlib>
 #include <mutex>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "r2s2/core/parallel.h"
 
 namespace r2s2::train::detail {
 
+namespace {
+// Training allocates and frees the same multi-megabyte activation buffers every step. With glibc's defaults
+// many are mmap'ed and unmapped each time, so a third of the run went to page faults: keep them in the
+// heap instead (32 MiB is glibc's largest mmap threshold), grow the heap in large steps (untouched padding
+// costs address space, not memory) and do not hand the heap top back to the kernel. Environment settings
+// (MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_) win over these.
+void keep_activation_memory() {
+#if defined(__GLIBC__)
+  constexpr int kMmapThresholdBytes = 32 << 20;
+  constexpr int kTrimThresholdBytes = 1 << 30;
+  constexpr int kTopPadBytes = 256 << 20;
+  if (!std::getenv("MALLOC_TOP_PAD_")) mallopt(M_TOP_PAD, kTopPadBytes);
+  if (!std::getenv("MALLOC_MMAP_THRESHOLD_")) mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
+  if (!std::getenv("MALLOC_TRIM_THRESHOLD_")) mallopt(M_TRIM_THRESHOLD, kTrimThresholdBytes);
+#endif
+}
+}  // namespace
+
 int configure_threads(int threads) {
+  static std::once_flag allocator_once;
+  std::call_once(allocator_once, keep_activation_memory);
   const int n = threads > 0 ? threads : default_thread_count();
   static std::once_flag interop_once;
   // Inter-op threads can be set once, before any inter-op work; later runs in the same process keep it.
