@@ -202,6 +202,14 @@ void expect_point_target_in_its_bins(const char* preset, const test::PointTarget
   // Range-azimuth power map: same range and azimuth bins.
   const RangeAzimuthMap ra = range_azimuth_power(rda);
   EXPECT_EQ(argmax(ra), std::make_pair(p.r, p.k));
+  // The map fused into the beamformer (computed block by block) is the same sum in the same order.
+  RdaCube fused_beams;
+  RangeAzimuthMap fused;
+  fft_beamform_into(rd, cfg, o, fused_beams, &fused);
+  ASSERT_EQ(fused.rows(), ra.rows());
+  ASSERT_EQ(fused.cols(), ra.cols());
+  for (std::size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(fused.data()[i], ra.data()[i]) << "cell " << i;
+  for (std::size_t i = 0; i < rda.size(); ++i) ASSERT_EQ(fused_beams.data()[i], rda.data()[i]) << "beam cell " << i;
   // The interpolated estimate matches the closed form, which includes the small tilt left by TDM
   // compensation at the Doppler bin centre for a velocity between bins.
   const std::vector<double> est = estimate_azimuths(cell_of(rd, p.r, p.d), cfg, BeamformerKind::Fft, o);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -116,6 +117,78 @@ TEST_F(DataTest, LoaderReportsUnreadableFrames) {
         }
       },
       Error);
+}
+
+// A plane wave from sin(azimuth) = u on an N-element lambda/2 ULA, in one range-Doppler cell (core's steering
+// sign: element k reads exp(-j pi k u)), and a weaker second cell to show every cell is treated alike.
+RangeDopplerCube plane_wave_cube(int n, double u) {
+  RangeDopplerCube cube(static_cast<std::size_t>(n), 4, 3);
+  for (int k = 0; k < n; ++k) {
+    cube(static_cast<std::size_t>(k), 1, 2) = std::polar(2.0f, static_cast<float>(-3.14159265358979 * k * u));
+    cube(static_cast<std::size_t>(k), 3, 0) = std::polar(0.5f, static_cast<float>(0.3 * k));
+  }
+  return cube;
+}
+
+// Phase step between neighbouring elements of the plane-wave cell, as sin(azimuth).
+double apparent_sine(const RangeDopplerCube& cube) {
+  return -std::arg(cube(1, 1, 2) * std::conj(cube(0, 1, 2))) / 3.14159265358979;
+}
+
+TEST(Augmentation, MirrorsTheSceneAndRotatesThePhase) {
+  constexpr double kSine = 0.3;
+  constexpr double kTol = 1e-5;  // float32 rounding of unit-modulus rotations
+  const RangeDopplerCube ref = plane_wave_cube(16, kSine);
+  int mirrored = 0, kept = 0;
+  std::vector<double> phases;
+  for (std::uint64_t seed = 1; seed <= 64; ++seed) {
+    RangeDopplerCube cube = ref;
+    augment_cube(cube, superres(), seed);
+    const double s = apparent_sine(cube);
+    const bool mirror = std::abs(s - kSine) > kTol;
+    if (mirror) {
+      EXPECT_NEAR(s, -kSine, kTol) << "seed " << seed << ": neither the scene nor its mirror image";
+      ++mirrored;
+    } else {
+      ++kept;
+      phases.push_back(std::arg(cube(0, 1, 2) / ref(0, 1, 2)));
+    }
+    // Every cell is the reference times one common unit phase, with the element order reversed if mirrored.
+    const std::size_t n = cube.dim(0);
+    const cfloat rot = cube(0, 1, 2) / ref(mirror ? n - 1 : 0, 1, 2);
+    EXPECT_NEAR(std::abs(rot), 1.0, kTol);
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t r = 0; r < cube.dim(1); ++r)
+        for (std::size_t d = 0; d < cube.dim(2); ++d)
+          ASSERT_LT(std::abs(cube(k, r, d) - rot * ref(mirror ? n - 1 - k : k, r, d)), kTol) << "seed " << seed;
+    RangeDopplerCube again = ref;
+    augment_cube(again, superres(), seed);
+    for (std::size_t i = 0; i < cube.size(); ++i) ASSERT_EQ(again.data()[i], cube.data()[i]) << "seed " << seed;
+  }
+  // Each outcome has probability 1/2: 64 draws with fewer than 16 of either happen with p < 1e-4.
+  EXPECT_GE(mirrored, 16);
+  EXPECT_GE(kept, 16);
+  // The global phase is spread over the circle, not a constant.
+  const auto [lo, hi] = std::minmax_element(phases.begin(), phases.end());
+  EXPECT_GT(*hi - *lo, 3.0);
+}
+
+TEST(Augmentation, AsymmetricPartitionsAreNeverMirrored) {
+  TaskConfig t;
+  t.kind = TaskKind::Explicit;
+  t.input_channels = {0, 1, 5};  // reversed: {10, 14, 15}, a different problem
+  const Partition p = make_partition(t, 16);
+  EXPECT_FALSE(mirror_symmetric(p));
+  EXPECT_TRUE(mirror_symmetric(superres()));
+  constexpr double kTol = 1e-5;  // float32 rounding
+  const RangeDopplerCube ref = plane_wave_cube(16, 0.3);
+  for (std::uint64_t seed = 1; seed <= 32; ++seed) {
+    RangeDopplerCube cube = ref;
+    augment_cube(cube, p, seed);
+    const cfloat rot = cube(0, 1, 2) / ref(0, 1, 2);
+    EXPECT_NEAR(std::abs(rot), 1.0, kTol);
+    for (std::size_t i = 0; i < cube.size(); ++i) ASSERT_LT(std::abs(cube.data()[i] - rot * ref.data()[i]), kTol);
+  }
 }
 
 TEST_F(DataTest, WrongUlaSizeIsRejected) {

@@ -32,6 +32,28 @@ ModelSpec tiny_spec() {
   return s;
 }
 
+// The output layer starts at zero (an untrained model is the zero-fill baseline). Tests of the network's
+// wiring give it random weights so that every path reaches the output.
+void randomize_output_layer(R2S2Net& net) {
+  torch::NoGradGuard no_grad;
+  auto params = net->named_parameters();
+  params["outc.weight"].normal_(0.0, 0.5);
+  params["outc.bias"].normal_(0.0, 0.5);
+}
+
+TEST(Model, UntrainedModelPredictsZeros) {
+  torch::manual_seed(3);
+  R2S2Net net(tiny_spec());
+  {
+    torch::NoGradGuard no_grad;
+    EXPECT_EQ(net->forward(torch::randn({2, 2, 2, 8, 8}) * 10.0).abs().max().item<double>(), 0.0);
+  }
+  // ...but the output layer still receives a gradient, so training moves it off zero.
+  net->zero_grad();
+  net->forward(torch::randn({1, 2, 2, 8, 8})).sub(1.0).square().mean().backward();
+  EXPECT_GT(net->named_parameters()["outc.weight"].grad().abs().max().item<double>(), 0.0);
+}
+
 TEST(Model, AnySizeIsPaddedAndCroppedBack) {
   torch::manual_seed(0);
   R2S2Net net(tiny_spec());
@@ -46,6 +68,7 @@ TEST(Model, SamplesAreIndependentWithinABatch) {
   // (what makes data-parallel sharding equal to one process).
   torch::manual_seed(1);
   R2S2Net net(tiny_spec());
+  randomize_output_layer(net);
   torch::NoGradGuard no_grad;
   auto x = torch::randn({2, 2, 2, 8, 8});
   auto both = net->forward(x);
@@ -62,6 +85,7 @@ TEST(Model, InputPositionChangesTheOutput) {
   R2S2Net na(a);
   R2S2Net nb(b);
   torch::NoGradGuard no_grad;
+  randomize_output_layer(na);
   auto sa = na->named_parameters();
   for (auto& p : nb->named_parameters()) p.value().copy_(sa[p.key()]);
   auto x = torch::randn({1, 2, 2, 8, 8});

@@ -66,6 +66,7 @@ TEST_F(TrainTest, OverfitsATinyDataset) {
   c.optimizer.lr_end = 3e-4;
   c.data.max_train_frames = 4;  // one batch per epoch: the same 4 frames every step
   c.data.max_val_frames = 1;
+  c.data.augment = false;  // memorising needs the very same samples every step
   TrainSummary s = train_model(options("overfit", c));
   ASSERT_EQ(s.step_losses.size(), 250u);
   const double first = s.step_losses.front()[0];
