@@ -19,12 +19,13 @@ R2S2="$BUILD_DIR/tools/r2s2"
 [ -x "$R2S2" ] || { echo "no $R2S2: build first (cmake -S . -B build && make -C build -j2)" >&2; exit 1; }
 
 # Scale presets. Frames are taken FRAME_RATE per second of each scene's 4 s, so they are not near-duplicates.
-# Seed 1 puts both kinds in the small scale's validation split (scenes 1-3: highway, urban, highway);
-# it was chosen from the split alone, before any training.
+# Seed 1 puts both kinds in the small scale's validation split (scenes 1, 2, 3, 17, 20, 23: four highway,
+# two urban); it was chosen from the split alone, before any training. The small preset's short schedule
+# takes larger steps than the paper's learning rate (3.141e-4 to 3.141e-7, for 30 epochs of 8000 frames).
 DATA_SEED=1
 case "$SCALE" in
-  small) SCENES=12;  FRAMES=8;  FRAME_RATE=2;  VAL_FRACTION=0.25; EPOCHS=5;  BATCH=8  ;;
-  paper) SCENES=200; FRAMES=40; FRAME_RATE=10; VAL_FRACTION=0.2;  EPOCHS=30; BATCH=16 ;;
+  small) SCENES=24;  FRAMES=8;  FRAME_RATE=2;  VAL_FRACTION=0.25; EPOCHS=10; BATCH=8;  LR=1e-3:1e-6 ;;
+  paper) SCENES=200; FRAMES=40; FRAME_RATE=10; VAL_FRACTION=0.2;  EPOCHS=30; BATCH=16; LR=3.141e-4:3.141e-7 ;;
   *) echo "SCALE must be small or paper, not '$SCALE'" >&2; exit 1 ;;
 esac
 MAX_MISSING=8
@@ -42,7 +43,8 @@ run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban
     --scenes "$SCENES" --frames-per-scene "$FRAMES" --frame-rate "$FRAME_RATE" --val-fraction "$VAL_FRACTION" \
     --seed "$DATA_SEED" --out "$DATA" --threads "$THREADS" --quiet
 
-# 2. One config per run, from configs/train/paper.json; only task, loss switches, epochs and batch change.
+# 2. One config per run, from configs/train/paper.json; only task, loss switches, epochs, batch and the
+#    learning-rate schedule change.
 #    name task loss(full|rd)
 RUNS="superres superres full
 superres_rd superres rd
@@ -51,10 +53,11 @@ sparse_rd sparse rd
 missing missing full"
 while read -r name task loss; do
   python3 - "$ROOT/configs/train/paper.json" "$OUT/configs/$name.json" "$task" "$loss" "$EPOCHS" "$BATCH" \
-      "$MAX_MISSING" <<'PY'
+      "$MAX_MISSING" "$LR" <<'PY'
 import json, sys
-src, dst, task, loss, epochs, batch, max_missing = sys.argv[1:]
+src, dst, task, loss, epochs, batch, max_missing, lr = sys.argv[1:]
 c = json.load(open(src))
+c["optimizer"]["lr_start"], c["optimizer"]["lr_end"] = (float(v) for v in lr.split(":"))
 c["task"]["name"] = task
 c["task"]["max_missing"] = int(max_missing)
 c["epochs"] = int(epochs)
