@@ -22,27 +22,6 @@ struct SimArgs {
   bool merge_only = false, quiet = false;
 };
 
-void parse_shard(const std::string& text, int& index, int& count) {
-  auto slash = text.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    std::size_t a = 0, b = 0;
-    index = std::stoi(text.substr(0, slash), &a);
-    count = std::stoi(text.substr(slash + 1), &b);
-    if (a != slash || b != text.size() - slash - 1) throw std::invalid_argument("trailing");
-  } catch (const std::exception&) {
-    throw Error("--shard '" + text + "': must be i/n with integers 0 <= i < n");
-  }
-}
-
-std::string format_seconds(double s) {
-  char buf[32];
-  if (s >= 3600) std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
-  else if (s >= 60) std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s / 60), static_cast<int>(s) % 60);
-  else std::snprintf(buf, sizeof buf, "%.0fs", s);
-  return buf;
-}
-
 void print_progress(const sim::SimulationProgress& p) {
   const int finished = p.done + p.skipped;
   const int width = 30;

@@ -25,4 +25,10 @@ struct RegisterCommand {
 // Parses a thread-count option: 0 means all cores.
 int resolve_threads(int requested);
 
+// Parses a --shard value "i/n" (integers, 0 <= i < n); throws r2s2::Error quoting the text otherwise.
+void parse_shard(const std::string& text, int& index, int& count);
+
+// A duration for progress lines: "42s", "3m07s" or "2h05m".
+std::string format_seconds(double seconds);
+
 }  // namespace r2s2::tools
