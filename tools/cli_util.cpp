@@ -32,4 +32,12 @@ std::string format_seconds(double s) {
   return buf;
 }
 
+std::string progress_bar(int finished, int total) {
+  constexpr int kWidth = 30;
+  const int filled = total > 0 ? kWidth * finished / total : kWidth;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.resize(kWidth, '.');
+  return "[" + bar + "]";
+}
+
 }  // namespace r2s2::tools

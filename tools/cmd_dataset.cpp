@@ -34,12 +34,9 @@ std::vector<sim::SceneKind> parse_kinds(const std::string& text) {
 
 void print_progress(const sim::DatasetProgress& p) {
   const int finished = p.done + p.skipped;
-  const int width = 30;
-  const int filled = p.total > 0 ? width * finished / p.total : width;
-  std::string bar(static_cast<std::size_t>(filled), '#');
-  bar.resize(width, '.');
-  std::fprintf(stderr, "\r[%s] %d/%d frames, scene %d/%d  %.2f frames/s  ETA %s   ", bar.c_str(), finished, p.total,
-               p.scene + 1, p.scenes, p.frames_per_s, format_seconds(p.eta_s).c_str());
+  std::fprintf(stderr, "\r%s %d/%d frames, scene %d/%d  %.2f frames/s  ETA %s   ",
+               progress_bar(finished, p.total).c_str(), finished, p.total, p.scene + 1, p.scenes, p.frames_per_s,
+               format_seconds(p.eta_s).c_str());
   if (finished == p.total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
 }

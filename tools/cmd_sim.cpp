@@ -24,12 +24,8 @@ struct SimArgs {
 
 void print_progress(const sim::SimulationProgress& p) {
   const int finished = p.done + p.skipped;
-  const int width = 30;
-  const int filled = p.total > 0 ? width * finished / p.total : width;
-  std::string bar(static_cast<std::size_t>(filled), '#');
-  bar.resize(width, '.');
-  std::fprintf(stderr, "\r[%s] %d/%d frames%s  %.2f frames/s  ETA %s   ", bar.c_str(), finished, p.total,
-               p.skipped ? (" (" + std::to_string(p.skipped) + " done before)").c_str() : "", p.frames_per_s,
+  std::fprintf(stderr, "\r%s %d/%d frames%s  %.2f frames/s  ETA %s   ", progress_bar(finished, p.total).c_str(),
+               finished, p.total, p.skipped ? (" (" + std::to_string(p.skipped) + " done before)").c_str() : "", p.frames_per_s,
                format_seconds(p.eta_s).c_str());
   if (finished == p.total) std::fprintf(stderr, "\n");
   std::fflush(stderr);

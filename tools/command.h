@@ -31,4 +31,7 @@ void parse_shard(const std::string& text, int& index, int& count);
 // A duration for progress lines: "42s", "3m07s" or "2h05m".
 std::string format_seconds(double seconds);
 
+// A 30-character bar "[####.....]" for `finished` of `total` (full when total is 0).
+std::string progress_bar(int finished, int total);
+
 }  // namespace r2s2::tools

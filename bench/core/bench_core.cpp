@@ -85,18 +85,12 @@ int main(int argc, char** argv) {
       secs);
 
   // Per-stage times (same threads), so a regression can be traced to its stage.
-  RdaCube stage_beams;
-  Array2<float> stage_power;
-  CfarOptions stage_cfar = o.detection.cfar;
-  stage_cfar.looks = cfg.num_virtual_channels();
-  stage_cfar.threads = threads;
-  BeamformOptions stage_bf = o.beamform;
-  stage_bf.threads = threads;
+  Array2<float> power;
   const double t_rd = 1.0 / rate([&] { rdp.process_into(cube, rd); }, secs / 4);
-  const double t_bf = 1.0 / rate([&] { fft_beamform_into(rd, cfg, stage_bf, stage_beams); }, secs / 4);
-  const double t_ra = 1.0 / rate([&] { fft_beamform_into(rd, cfg, stage_bf, stage_beams, &ra); }, secs / 4) - t_bf;
-  const double t_pw = 1.0 / rate([&] { stage_power = range_doppler_power(rd, threads); }, secs / 4);
-  const double t_cf = 1.0 / rate([&] { (void)cfar_2d(stage_power, stage_cfar); }, secs / 4);
+  const double t_bf = 1.0 / rate([&] { fft_beamform_into(rd, cfg, bo, beams); }, secs / 4);
+  const double t_ra = 1.0 / rate([&] { fft_beamform_into(rd, cfg, bo, beams, &ra); }, secs / 4) - t_bf;
+  const double t_pw = 1.0 / rate([&] { power = range_doppler_power(rd, threads); }, secs / 4);
+  const double t_cf = 1.0 / rate([&] { (void)cfar_2d(power, co); }, secs / 4);
 
   // FFTW alone: the same batched transforms on ready buffers, one channel per thread chunk.
   const int C = cfg.num_virtual_channels(), M = cfg.waveform.chirp_loops_per_frame, S = cfg.waveform.samples_per_chirp;

@@ -43,6 +43,20 @@ constexpr int kContinuousTaperSamples = 4096;
 using Mat = Eigen::MatrixXcd;
 using Vec = Eigen::VectorXcd;
 
+// Rows [r0, r1) of the range-azimuth map: sum over Doppler of |rda|^2 (the one loop both the fused and the
+// separate path run, so they give the same values).
+void accumulate_range_azimuth_power(const RdaCube& rda, std::size_t r0, std::size_t r1, RangeAzimuthMap& out) {
+  const std::size_t D = rda.dim(1), B = rda.dim(2);
+  for (std::size_t r = r0; r < r1; ++r) {
+    float* o = out.row(r);
+    std::fill(o, o + B, 0.0f);
+    for (std::size_t d = 0; d < D; ++d) {
+      const cfloat* v = rda.row(r, d);
+      for (std::size_t k = 0; k < B; ++k) o[k] += std::norm(v[k]);
+    }
+  }
+}
+
 std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
   return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";
 }
@@ -448,14 +462,7 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
       cfloat* dst = out.row(r0, 0);
       fft_c2c(scratch.data(), dst, l, true);
       if (range_azimuth)  // fused while the block is in cache: saves a second pass over the whole cube
-        for (std::size_t r = r0; r < r1; ++r) {
-          float* p = range_azimuth->row(r);
-          std::fill(p, p + B, 0.0f);
-          for (std::size_t d = 0; d < D; ++d) {
-            const cfloat* v = out.row(r, d);
-            for (std::size_t k = 0; k < B; ++k) p[k] += std::norm(v[k]);
-          }
-        }
+        accumulate_range_azimuth_power(out, r0, r1, *range_azimuth);
     }
     if (scratch.size() > kRetainedScratchElements) {
       scratch.clear();
@@ -467,17 +474,9 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
 
 RangeAzimuthMap range_azimuth_power(const RdaCube& rda, int threads) {
   if (threads < 0) throw Error("range_azimuth_power: threads is " + std::to_string(threads) + ", must be >= 0");
-  const std::size_t R = rda.dim(0), D = rda.dim(1), B = rda.dim(2);
+  const std::size_t R = rda.dim(0), B = rda.dim(2);
   RangeAzimuthMap out(R, B, 0.0f);
-  parallel_for(R, threads, [&](std::size_t r0, std::size_t r1) {
-    for (std::size_t r = r0; r < r1; ++r) {
-      float* o = out.row(r);
-      for (std::size_t d = 0; d < D; ++d) {
-        const cfloat* v = rda.row(r, d);
-        for (std::size_t k = 0; k < B; ++k) o[k] += std::norm(v[k]);
-      }
-    }
-  });
+  parallel_for(R, threads, [&](std::size_t r0, std::size_t r1) { accumulate_range_azimuth_power(rda, r0, r1, out); });
   return out;
 }
 

@@ -73,7 +73,6 @@ class Pool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stopping_ = true;
-      stopping_flag_ = true;
     }
     ready_.notify_all();
     for (auto& w : workers_) w.join();
@@ -89,7 +88,7 @@ class Pool {
     worker_flag() = true;
     while (true) {
       std::function<void()> task;
-      spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stopping_flag_.load(); });
+      spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stopping_.load(); });
       {
         std::unique_lock<std::mutex> lock(mutex_);
         ready_.wait(lock, [this] { return stopping_ || !tasks_.empty(); });
@@ -106,9 +105,8 @@ class Pool {
   std::condition_variable ready_;
   std::deque<std::function<void()>> tasks_;
   std::vector<std::thread> workers_;
-  bool stopping_ = false;
+  std::atomic<bool> stopping_{false};    // set under mutex_, also read while spinning
   std::atomic<std::size_t> queued_{0};  // tasks_.size(), readable without the lock (for spinning)
-  std::atomic<bool> stopping_flag_{false};
 };
 
 }  // namespace

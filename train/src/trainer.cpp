@@ -135,9 +135,10 @@ std::vector<std::vector<LoadItem>> make_batches(const std::vector<int>& frames, 
     std::vector<LoadItem> local;
     const std::size_t end = std::min(frames.size(), start + static_cast<std::size_t>(batch));
     for (std::size_t i = start; i < end; ++i)
-      if (static_cast<int>((i - start) % static_cast<std::size_t>(world)) == rank)
-        local.push_back({frames[i], mask_seed(seed, epoch, frames[i]), 0,
-                         augment ? (mix64(mask_seed(seed, epoch, frames[i]) ^ kAugmentStream) | 1) : 0});
+      if (static_cast<int>((i - start) % static_cast<std::size_t>(world)) == rank) {
+        const std::uint64_t mask = mask_seed(seed, epoch, frames[i]);
+        local.push_back({frames[i], mask, 0, augment ? (mix64(mask ^ kAugmentStream) | 1) : 0});
+      }
     out.push_back(std::move(local));
   }
   return out;
