@@ -400,7 +400,10 @@ void Generator::swing_limb(int node, double freq, double amplitude, double phase
   anim_.tracks.push_back(std::move(t));
 }
 
-void add_path_tracks(SceneAnimation& anim, int node, const LanePath& p, const std::vector<double>& times, bool rotate) {
+// Translation (and, if `rotate`, heading) keys along a lane path; `local` (optional) is a fixed rotation
+// applied after the heading, as for a sensor mounted at a yaw and pitch.
+void add_path_tracks(SceneAnimation& anim, int node, const LanePath& p, const std::vector<double>& times, bool rotate,
+                     const Quatd* local = nullptr) {
   AnimationTrack tr, rot;
   tr.node = rot.node = node;
   tr.path = AnimationPath::Translation;
@@ -409,7 +412,8 @@ void add_path_tracks(SceneAnimation& anim, int node, const LanePath& p, const st
   for (double t : times) {
     V3 x = p.position(t);
     tr.values.insert(tr.values.end(), {x.x, x.y, x.z});
-    Quatd q = heading_quat(p.heading(t));
+    const Quatd heading = heading_quat(p.heading(t));
+    const Quatd q = local ? quat_multiply(heading, *local) : heading;
     rot.values.insert(rot.values.end(), q.begin(), q.end());
   }
   anim.tracks.push_back(std::move(tr));
@@ -660,19 +664,7 @@ void Generator::place_ego() {
     if (ego_speed_ > 0) {
       std::vector<double> times;
       key_times(q, times);
-      AnimationTrack tr, rot;
-      tr.node = rot.node = node;
-      tr.path = AnimationPath::Translation;
-      rot.path = AnimationPath::Rotation;
-      tr.times = rot.times = times;
-      for (double t : times) {
-        V3 x = q.position(t);
-        tr.values.insert(tr.values.end(), {x.x, x.y, x.z});
-        Quatd qq = quat_multiply(heading_quat(q.heading(t)), local);
-        rot.values.insert(rot.values.end(), qq.begin(), qq.end());
-      }
-      anim_.tracks.push_back(std::move(tr));
-      if (curved) anim_.tracks.push_back(std::move(rot));
+      add_path_tracks(anim_, node, q, times, curved, &local);
     }
   };
   // The ego occupies a car-sized slot of its lane around the radar (lane -1: on the shoulder).
