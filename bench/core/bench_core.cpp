@@ -150,7 +150,13 @@ int main(int argc, char** argv) {
   meta["alpha"] = 10.0;
   write_text_atomic(out + "/meta.json", meta.dump(1));
   nlohmann::json result = {{"radar", cfg.name}, {"threads", threads}, {"chain_fps", chain_fps}, {"fftw_only_fps", fftw_fps},
-                           {"ula_channels", ula}, {"stage_ms", {{"range_doppler", 1e3 * t_rd}, {"beamform", 1e3 * t_bf}, {"range_azimuth_fused", 1e3 * t_ra}, {"rd_power", 1e3 * t_pw}, {"cfar", 1e3 * t_cf}}}};
+                           {"ula_channels", ula},
+                           {"stage_ms",
+                            {{"range_doppler", 1e3 * t_rd},
+                             {"beamform", 1e3 * t_bf},
+                             {"range_azimuth_fused", 1e3 * t_ra},
+                             {"rd_power", 1e3 * t_pw},
+                             {"cfar", 1e3 * t_cf}}}};
   std::cout << result.dump() << std::endl;
   return 0;
 }

@@ -420,7 +420,8 @@ void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, co
   const int bins = fft_azimuth_bins(config, o);
   const std::size_t R = rd.dim(1), D = rd.dim(2), B = static_cast<std::size_t>(bins);
   if (out.dim(0) != R || out.dim(1) != D || out.dim(2) != B) out = RdaCube(R, D, B);
-  if (range_azimuth && (range_azimuth->rows() != R || range_azimuth->cols() != B)) *range_azimuth = RangeAzimuthMap(R, B);
+  if (range_azimuth && (range_azimuth->rows() != R || range_azimuth->cols() != B))
+    *range_azimuth = RangeAzimuthMap(R, B);
 
   // Taper times exp(-j 2 pi h i / bins): shifts the spectrum by h = bins/2 so broadside lands at bin h.
   // The inverse (e^{+j}) transform is the forward one with its bins reversed: with the steering sign

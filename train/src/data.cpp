@@ -50,7 +50,8 @@ double normalization_divisor(const RangeDopplerCube& cube, const std::vector<boo
 bool mirror_symmetric(const Partition& p) {
   if (p.kind == TaskKind::Missing) return true;  // its masks are drawn after the reversal
   const std::vector<bool> known = p.known_mask(0);
-  return std::equal(known.begin(), known.end(), known.rbegin()) && std::equal(p.in_array.begin(), p.in_array.end(), p.in_array.rbegin());
+  return std::equal(known.begin(), known.end(), known.rbegin()) &&
+         std::equal(p.in_array.begin(), p.in_array.end(), p.in_array.rbegin());
 }
 
 void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint64_t seed) {
@@ -58,13 +59,15 @@ void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint6
   std::uint64_t state = seed;
   // 2^24 phase steps: finer than float resolution of the rotated values.
   constexpr std::uint64_t kPhaseSteps = std::uint64_t{1} << 24;
-  const double phase = kTwoPi * static_cast<double>(uniform_below(state, kPhaseSteps)) / static_cast<double>(kPhaseSteps);
+  const double phase =
+      kTwoPi * static_cast<double>(uniform_below(state, kPhaseSteps)) / static_cast<double>(kPhaseSteps);
   const bool reverse = mirror_symmetric(partition) && uniform_below(state, 2) == 1;
   const cfloat rot = std::polar(1.0f, static_cast<float>(phase));
   const std::size_t n = cube.dim(0), plane = cube.dim(1) * cube.dim(2);
   // Reversing element order maps a source at sin(az) = u to -u (times a common phase): the mirrored scene.
   if (reverse)
-    for (std::size_t c = 0; c < n / 2; ++c) std::swap_ranges(cube.plane(c), cube.plane(c) + plane, cube.plane(n - 1 - c));
+    for (std::size_t c = 0; c < n / 2; ++c)
+      std::swap_ranges(cube.plane(c), cube.plane(c) + plane, cube.plane(n - 1 - c));
   for (std::size_t i = 0; i < cube.size(); ++i) cube.data()[i] *= rot;
 }
 
