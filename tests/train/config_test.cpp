@@ -14,6 +14,7 @@ TEST(TrainConfig, DefaultsAreThePapers) {
   EXPECT_DOUBLE_EQ(c.optimizer.beta1, 0.9);
   EXPECT_DOUBLE_EQ(c.optimizer.beta2, 0.999);
   EXPECT_DOUBLE_EQ(c.loss.energy_beta, 0.5);
+  EXPECT_EQ(c.loss.energy, EnergyReading::Map);
   EXPECT_EQ(c.task.kind, TaskKind::SuperResolution);
   EXPECT_EQ(c.task.input_count, 4);
   EXPECT_EQ(c.task.max_missing, 8);
@@ -28,6 +29,7 @@ TEST(TrainConfig, RoundTripsEveryKey) {
   c.task.label_channels = {1};
   c.model.width = 8;
   c.loss.bf_tv = 0;
+  c.loss.energy = EnergyReading::Cell;
   c.optimizer.weight_decay = 1e-5;
   c.data.normalization = NormalizationMode::Fixed;
   c.data.normalization_scale = 12.5;
@@ -62,6 +64,7 @@ TEST(TrainConfig, BadConfigsAreRejectedNamingTheKey) {
   expect_error(R"({"model": {"depth": -1}})", "model.depth");
   expect_error(R"({"loss": {"rd_tv": -0.1}})", "loss.rd_tv");
   expect_error(R"({"loss": {"rd_rec": 0, "rd_energy": 0, "rd_tv": 0, "bf_rec": 0, "bf_energy": 0, "bf_tv": 0}})", "loss");
+  expect_error(R"({"loss": {"energy": "pixel"}})", "loss.energy");
   expect_error(R"({"optimizer": {"lr_end": 1.0}})", "optimizer.lr_end");
   expect_error(R"({"optimizer": {"beta2": 1.0}})", "optimizer.beta2");
   expect_error(R"({"data": {"range_window": "gauss"}})", "data.range_window");

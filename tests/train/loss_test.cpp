@@ -35,16 +35,17 @@ struct Example {
   torch::Tensor in_array = torch::tensor({1.0f, 1.0f});
 };
 
-LossConfig only(int term) {
+LossConfig only(int term, EnergyReading energy = EnergyReading::Map) {
   LossConfig c;
+  c.energy = energy;
   double* w[] = {&c.rd_rec, &c.rd_energy, &c.rd_tv, &c.bf_rec, &c.bf_energy, &c.bf_tv};
   for (int i = 0; i < kLossTerms; ++i) *w[i] = i == term ? 1.0 : 0.0;
   c.energy_beta = 0.5;
   return c;
 }
 
-double term_value(const Example& e, int term) {
-  return r2s2_loss(e.pred, e.label, e.known, e.in_array, only(term), 1.0).total.item<double>();
+double term_value(const Example& e, int term, EnergyReading energy = EnergyReading::Map) {
+  return r2s2_loss(e.pred, e.label, e.known, e.in_array, only(term, energy), 1.0).total.item<double>();
 }
 
 TEST(Loss, SmoothL1Branches) {
@@ -59,8 +60,11 @@ TEST(Loss, RangeDopplerTermsByHand) {
   Example e;
   // Channel 1 differences: 1, -1j, 0, 0 -> |d|^2 = 1, 1, 0, 0 -> mean 0.5. Channel 0 is measured: ignored.
   EXPECT_NEAR(term_value(e, 0), 0.5, kTol);
-  // |pred| = 1, 1, 1, 0; |label| = 0, 2, 1, 0; u = 1, -1, 0, 0 -> smoothL1: 0.75, 0.75, 0, 0 -> mean 0.375.
-  EXPECT_NEAR(term_value(e, 1), 0.375, kTol);
+  // Cell reading: |pred| = 1, 1, 1, 0; |label| = 0, 2, 1, 0; u = 1, -1, 0, 0 -> smoothL1: 0.75, 0.75, 0, 0
+  // -> mean 0.375.
+  EXPECT_NEAR(term_value(e, 1, EnergyReading::Cell), 0.375, kTol);
+  // Map reading: rms(pred) = sqrt(3/4), rms(label) = sqrt(5/4); |u| < beta = 0.5 -> u^2 / (2 beta) = u^2.
+  EXPECT_NEAR(term_value(e, 1), std::pow(std::sqrt(0.75) - std::sqrt(1.25), 2), kTol);
   // |pred| = [[1, 1], [1, 0]]: range differences (0, -1) -> 0.5; Doppler differences (0, -1) -> 0.5.
   EXPECT_NEAR(term_value(e, 2), 1.0, kTol);
 }
@@ -76,12 +80,38 @@ TEST(Loss, BeamformerTermsByHand) {
   //   (1,1): 0.
   // bf_rec = (4 * 0.5) / 8 cells = 0.25 (equals the channel-space error 2 / 8 by Parseval).
   EXPECT_NEAR(term_value(e, 3), 0.25, kTol);
-  // |A| - |L|: (0,0): [-s, s], (0,1): [-s, -s], else 0; each |u| = s > 0.5 -> s - 0.25.
-  EXPECT_NEAR(term_value(e, 4), 4 * (s - 0.25) / 8, kTol);
+  // Cell reading: |A| - |L|: (0,0): [-s, s], (0,1): [-s, -s], else 0; each |u| = s > 0.5 -> s - 0.25.
+  EXPECT_NEAR(term_value(e, 4, EnergyReading::Cell), 4 * (s - 0.25) / 8, kTol);
+  // Map reading, one map per bin: bin 0 has |A|^2 = 0, 1/2, 1/2, 0 (rms 1/2) against |L|^2 = 1/2, 2, 1/2, 0
+  // (rms sqrt(3/4)); bin 1 has rms sqrt(3/4) in both. Mean over the two bins of u^2 (|u| < beta).
+  EXPECT_NEAR(term_value(e, 4), std::pow(0.5 - std::sqrt(0.75), 2) / 2, kTol);
   // |A| as [bin][r][d]: bin 0 [[0, s], [s, 0]], bin 1 [[2s, s], [s, 0]].
   // Azimuth differences: [[2s, 0], [0, 0]] -> mean 0.5 s. Range differences: bin 0 (s, -s), bin 1 (-s, -s)
   // -> mean s. Total 1.5 s.
   EXPECT_NEAR(term_value(e, 5), 1.5 * s, kTol);
+}
+
+TEST(Loss, MapEnergyIgnoresPhaseAndPlacementButCellEnergyDoesNot) {
+  // A prediction with the label's map energy but its energy in other cells: the map reading (energy
+  // conservation of the whole map) sees no error, the cell reading sees every misplaced cell.
+  Example e;
+  auto moved = e.label.clone();
+  moved[0][1] = e.label[0][1].flip({1, 2});  // channel 1 reversed in range and Doppler
+  LossConfig c = only(1);
+  EXPECT_NEAR(r2s2_loss(moved, e.label, e.known, e.in_array, c, 1.0).total.item<double>(), 0.0, kTol);
+  c.energy = EnergyReading::Cell;
+  // |moved| = 0, 1, 2, 0 against |label| = 0, 2, 1, 0: u = 0, -1, 1, 0 -> (0.75 + 0.75) / 4.
+  EXPECT_NEAR(r2s2_loss(moved, e.label, e.known, e.in_array, c, 1.0).total.item<double>(), 0.375, kTol);
+}
+
+TEST(Loss, MapEnergyGradientIsFiniteAtZeroPrediction) {
+  // The zero-initialised output layer starts at pred = 0, where sqrt would have an infinite slope.
+  Example e;
+  auto pred = torch::zeros_like(e.pred).requires_grad_(true);
+  LossConfig c = only(1);
+  c.bf_energy = 1;
+  r2s2_loss(pred, e.label, e.known, e.in_array, c, 1.0).total.backward();
+  EXPECT_TRUE(torch::isfinite(pred.grad()).all().item<bool>());
 }
 
 TEST(Loss, WeightsAddTermsAndPerSampleMeans) {

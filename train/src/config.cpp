@@ -30,6 +30,14 @@ TaskKind parse_task(const std::string& name) {
   throw Error("task '" + name + "': must be superres, sparse, missing or explicit");
 }
 
+EnergyReading parse_energy_reading(const std::string& name) {
+  if (name == "map") return EnergyReading::Map;
+  if (name == "cell") return EnergyReading::Cell;
+  throw Error("energy reading '" + name + "': must be map or cell");
+}
+
+const char* energy_reading_name(EnergyReading reading) { return reading == EnergyReading::Cell ? "cell" : "map"; }
+
 namespace {
 
 std::string normalization_name(NormalizationMode m) { return m == NormalizationMode::Fixed ? "fixed" : "input_rms"; }
@@ -99,6 +107,12 @@ void read_loss(ObjectReader r, LossConfig& l) {
   }
   l.energy_beta = r.get_or<double>("energy_beta", l.energy_beta);
   positive(r, "energy_beta", l.energy_beta);
+  const std::string energy = r.get_or<std::string>("energy", energy_reading_name(l.energy));
+  try {
+    l.energy = parse_energy_reading(energy);
+  } catch (const Error& e) {
+    r.fail("energy", e.what());
+  }
   l.beam_nfft = r.get_or<int>("beam_nfft", l.beam_nfft);
   if (l.beam_nfft < 0) r.fail("beam_nfft", "must be >= 0 (0 = channel count)");
   if (l.rd_rec + l.rd_energy + l.rd_tv + l.bf_rec + l.bf_energy + l.bf_tv <= 0)
@@ -213,7 +227,8 @@ std::string train_config_to_json(const TrainConfig& c) {
                 {"heads", c.model.heads}, {"leaky_slope", c.model.leaky_slope}};
   j["loss"] = {{"rd_rec", c.loss.rd_rec}, {"rd_energy", c.loss.rd_energy}, {"rd_tv", c.loss.rd_tv},
                {"bf_rec", c.loss.bf_rec}, {"bf_energy", c.loss.bf_energy}, {"bf_tv", c.loss.bf_tv},
-               {"energy_beta", c.loss.energy_beta}, {"beam_nfft", c.loss.beam_nfft}};
+               {"energy_beta", c.loss.energy_beta}, {"energy", energy_reading_name(c.loss.energy)},
+               {"beam_nfft", c.loss.beam_nfft}};
   j["optimizer"] = {{"lr_start", c.optimizer.lr_start}, {"lr_end", c.optimizer.lr_end},
                     {"beta1", c.optimizer.beta1}, {"beta2", c.optimizer.beta2}, {"eps", c.optimizer.eps},
                     {"weight_decay", c.optimizer.weight_decay}};

@@ -21,8 +21,16 @@ torch::Tensor channel_reconstruction(const torch::Tensor& pred, const torch::Ten
   return (torch::real(diff).square() + torch::imag(diff).square()).mean({2, 3});
 }
 
-torch::Tensor channel_energy(const torch::Tensor& pred, const torch::Tensor& label, double beta) {
-  return smooth_l1(pred.abs() - label.abs(), beta).mean({2, 3});
+torch::Tensor map_magnitude(const torch::Tensor& z, std::vector<int64_t> map_dims) {
+  // The epsilon keeps the gradient finite (zero) at an all-zero map, where an untrained model starts.
+  constexpr double kEnergyEpsilon = 1e-12;
+  return ((torch::real(z).square() + torch::imag(z).square()).mean(map_dims) + kEnergyEpsilon).sqrt();
+}
+
+torch::Tensor channel_energy(const torch::Tensor& pred, const torch::Tensor& label, double beta,
+                             EnergyReading reading) {
+  if (reading == EnergyReading::Cell) return smooth_l1(pred.abs() - label.abs(), beta).mean({2, 3});
+  return smooth_l1(map_magnitude(pred, {2, 3}) - map_magnitude(label, {2, 3}), beta);
 }
 
 namespace {
@@ -56,8 +64,11 @@ torch::Tensor beam_reconstruction(const torch::Tensor& pred_bf, const torch::Ten
   return (torch::real(diff).square() + torch::imag(diff).square()).mean({1, 2, 3});
 }
 
-torch::Tensor beam_energy(const torch::Tensor& pred_bf, const torch::Tensor& label_bf, double beta) {
-  return smooth_l1(pred_bf.abs() - label_bf.abs(), beta).mean({1, 2, 3});
+torch::Tensor beam_energy(const torch::Tensor& pred_bf, const torch::Tensor& label_bf, double beta,
+                          EnergyReading reading) {
+  if (reading == EnergyReading::Cell) return smooth_l1(pred_bf.abs() - label_bf.abs(), beta).mean({1, 2, 3});
+  // One map per azimuth bin (eq. 11): (B, A, R, D) -> (B, A), then the mean over azimuth bins.
+  return smooth_l1(map_magnitude(pred_bf, {2, 3}) - map_magnitude(label_bf, {2, 3}), beta).mean(1);
 }
 
 torch::Tensor beam_total_variation(const torch::Tensor& pred_bf) {
@@ -96,7 +107,7 @@ LossResult r2s2_loss(const torch::Tensor& pred, const torch::Tensor& label, cons
   if (w[0] > 0 || w[1] > 0 || w[2] > 0) {
     auto p = to_complex(pred), l = to_complex(label);
     if (w[0] > 0) add(0, average_over_channels(channel_reconstruction(p, l), label_weights));
-    if (w[1] > 0) add(1, average_over_channels(channel_energy(p, l, cfg.energy_beta), label_weights));
+    if (w[1] > 0) add(1, average_over_channels(channel_energy(p, l, cfg.energy_beta, cfg.energy), label_weights));
     if (w[2] > 0) add(2, average_over_channels(channel_total_variation(p), label_weights));
   }
   if (w[3] > 0 || w[4] > 0 || w[5] > 0) {
@@ -105,7 +116,7 @@ LossResult r2s2_loss(const torch::Tensor& pred, const torch::Tensor& label, cons
     auto pbf = beamform(to_complex(assemble(pred, label, known, in_array)), cfg.beam_nfft, array_channels);
     auto lbf = beamform(to_complex(label * a), cfg.beam_nfft, array_channels);
     if (w[3] > 0) add(3, beam_reconstruction(pbf, lbf));
-    if (w[4] > 0) add(4, beam_energy(pbf, lbf, cfg.energy_beta));
+    if (w[4] > 0) add(4, beam_energy(pbf, lbf, cfg.energy_beta, cfg.energy));
     if (w[5] > 0) add(5, beam_total_variation(pbf));
   }
   out.total = total.sum() / denominator;

@@ -36,6 +36,15 @@ struct ModelConfig {
   double leaky_slope = 0.2;  // negative slope of the leaky ReLUs; default 0.2
 };
 
+// How the energy-conservation terms (eq. 6-7 and 11) read |y|: as whole maps or cell by cell.
+enum class EnergyReading {
+  Map,  // |y| of a whole map: RMS magnitude of each predicted channel map (rd) / each azimuth-bin map (bf)
+  Cell  // |y| of every cell, smooth-L1 averaged over cells (the ablation; rewards noise-magnitude output)
+};
+// "map" or "cell"; anything else throws r2s2::Error listing both.
+EnergyReading parse_energy_reading(const std::string& name);
+const char* energy_reading_name(EnergyReading reading);
+
 // Weights of the six terms of paper eq. 4-13 (0 switches a term off) and their shared parameters.
 struct LossConfig {
   double rd_rec = 1.0;       // range-Doppler L2 reconstruction (eq. 5); default 1
@@ -45,6 +54,7 @@ struct LossConfig {
   double bf_energy = 1.0;    // beamformer smooth-L1 per azimuth bin (eq. 11); default 1
   double bf_tv = 0.1;        // beamformer total variation over range and azimuth (eq. 12-13); default 0.1
   double energy_beta = 0.5;  // smooth-L1 threshold on normalised magnitudes; default 0.5 (paper)
+  EnergyReading energy = EnergyReading::Map;  // JSON "energy": "map" (default) or "cell"
   int beam_nfft = 0;         // FFT length over channels for the beamformer terms; 0 = channel count
 };
 
