@@ -6,7 +6,8 @@
 #   BUILD_DIR  holds tools/r2s2 (default: build)
 #   SCALE      small (what docs/results.md reports) or paper (larger; documented, not run here)
 #   OUT_DIR    default: BUILD_DIR/bench-paper-SCALE. A rerun reuses the dataset and finished runs.
-# Environment: THREADS (default 2), OMP_WAIT_POLICY (default PASSIVE, see docs/training.md).
+# Environment: THREADS (default 2), OMP_WAIT_POLICY (default PASSIVE, see docs/training.md), DOCS (default 1:
+#   rewrite the generated part of docs/results.md, between its bench/paper markers; 0 = leave the docs alone).
 set -euo pipefail
 
 BUILD_DIR=${1:-build}
@@ -31,6 +32,7 @@ esac
 MAX_MISSING=8
 
 mkdir -p "$OUT/configs" "$OUT/runs" "$OUT/eval"
+start=$(date +%s)
 DATA="$OUT/data"
 LOG="$OUT/commands.log"
 run() { echo "+ $*" | tee -a "$LOG" >&2; /usr/bin/time -f "  %e s wall" -a -o "$LOG" "$@"; }
@@ -93,3 +95,25 @@ done
 # 5. Tables.
 python3 "$ROOT/bench/paper/tables.py" "$OUT" "$MAX_MISSING" > "$OUT/results.md"
 cat "$OUT/results.md"
+
+# 6. The generated part of docs/results.md (between the markers), with the date, machine and wall time.
+if [ "${DOCS:-1}" = 1 ]; then
+  elapsed=$(( $(date +%s) - start ))
+  {
+    echo "<!-- bench/paper:begin (written by bench/paper/run.sh; do not edit by hand) -->"
+    echo "Measured $(date -u +%Y-%m-%d) with \`bash bench/paper/run.sh $BUILD_DIR $SCALE\` on $(nproc) cores" \
+         "($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), threads $THREADS; this run took" \
+         "${elapsed} s (steps already finished in OUT are reused and not counted)."
+    echo
+    cat "$OUT/results.md"
+    echo "<!-- bench/paper:end -->"
+  } > "$OUT/results.docs.md"
+  python3 - "$ROOT/docs/results.md" "$OUT/results.docs.md" <<'PY'
+import sys
+doc, res = sys.argv[1], open(sys.argv[2]).read()
+text = open(doc).read()
+a, b = text.index("<!-- bench/paper:begin"), text.index("<!-- bench/paper:end -->") + len("<!-- bench/paper:end -->")
+open(doc, "w").write(text[:a] + res.rstrip("\n") + text[b:])
+PY
+  echo "updated $ROOT/docs/results.md" >&2
+fi
