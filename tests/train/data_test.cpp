@@ -173,6 +173,92 @@ TEST(Augmentation, MirrorsTheSceneAndRotatesThePhase) {
   EXPECT_GT(*hi - *lo, 3.0);
 }
 
+// Unit-power complex Gaussian noise on every channel (seeded), plus one strong cell.
+RangeDopplerCube noise_with_target(std::size_t channels, std::size_t rows, std::size_t cols, std::size_t tr,
+                                   std::size_t td, float amplitude) {
+  RangeDopplerCube cube(channels, rows, cols);
+  std::uint64_t state = 12345;
+  auto gauss = [&] {  // Box-Muller from the portable stream
+    const double u1 = (static_cast<double>(uniform_below(state, 1u << 30)) + 1.0) / static_cast<double>(1u << 30);
+    const double u2 = static_cast<double>(uniform_below(state, 1u << 30)) / static_cast<double>(1u << 30);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  };
+  for (std::size_t i = 0; i < cube.size(); ++i)
+    cube.data()[i] = cfloat(static_cast<float>(gauss() * std::sqrt(0.5)), static_cast<float>(gauss() * std::sqrt(0.5)));
+  for (std::size_t c = 0; c < channels; ++c) cube(c, tr, td) = cfloat(amplitude, 0);
+  return cube;
+}
+
+TEST(Crops, SignalCellsFindThePlantedTargetAndLittleNoise) {
+  const std::vector<bool> all(16, true);
+  // 30 dB above unit noise: far above the 10 dB threshold. A noise cell's mean power over 16 channels exceeds
+  // 10x its mean with probability ~1e-20, so no noise cell may pass.
+  const RangeDopplerCube cube = noise_with_target(16, 64, 32, 40, 7, std::sqrt(1000.0f));
+  const std::vector<std::size_t> cells = signal_cells(cube, all, 10.0);
+  ASSERT_EQ(cells.size(), 1u);
+  EXPECT_EQ(cells[0], 40u * 32u + 7u);
+}
+
+TEST(Crops, SignalCropsContainTheTargetAndStayInside) {
+  const std::vector<bool> all(16, true);
+  const RangeDopplerCube cube = noise_with_target(16, 64, 32, 62, 1, std::sqrt(1000.0f));
+  CropSpec spec;
+  spec.range_bins = 16;
+  spec.doppler_bins = 8;
+  spec.signal_fraction = 1.0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const CropWindow w = draw_crop(cube, all, spec, seed);
+    EXPECT_EQ(w.range_bins, 16);
+    EXPECT_EQ(w.doppler_bins, 8);
+    // Near the corner the window is clamped, but still holds the target.
+    EXPECT_EQ(w.range_start, 64 - 16);
+    EXPECT_EQ(w.doppler_start, 0);
+    const RangeDopplerCube c = crop_cube(cube, w);
+    EXPECT_EQ(c(3, static_cast<std::size_t>(62 - w.range_start), 1), cube(3, 62, 1));
+  }
+  // Uniform crops move with the seed and are exact copies of their window.
+  spec.signal_fraction = 0.0;
+  std::vector<int> starts;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const CropWindow w = draw_crop(cube, all, spec, seed);
+    ASSERT_GE(w.range_start, 0);
+    ASSERT_LE(w.range_start + w.range_bins, 64);
+    ASSERT_LE(w.doppler_start + w.doppler_bins, 32);
+    starts.push_back(w.range_start * 100 + w.doppler_start);
+    const RangeDopplerCube c = crop_cube(cube, w);
+    for (int r = 0; r < w.range_bins; ++r)
+      for (int d = 0; d < w.doppler_bins; ++d)
+        ASSERT_EQ(c(5, r, d), cube(5, static_cast<std::size_t>(w.range_start + r), static_cast<std::size_t>(w.doppler_start + d)));
+  }
+  std::sort(starts.begin(), starts.end());
+  EXPECT_GT(std::unique(starts.begin(), starts.end()) - starts.begin(), 10);
+  // The same seed gives the same window.
+  EXPECT_EQ(draw_crop(cube, all, spec, 7).range_start, draw_crop(cube, all, spec, 7).range_start);
+  // An axis larger than the cube is taken whole.
+  spec.range_bins = 1000;
+  EXPECT_EQ(draw_crop(cube, all, spec, 3).range_bins, 64);
+}
+
+TEST_F(DataTest, LoaderCropsKeepTheWholeFrameNormalisation) {
+  const Partition p = superres();
+  FrameSource src(dir_, DataConfig{}, p, {});
+  CropSpec spec;
+  spec.range_bins = 8;
+  spec.doppler_bins = 4;
+  BatchLoader loader(src, {{{0, 0, 0, 0, 11}, {1, 0, 0, 0, 12}}}, 1, 1, spec);
+  Batch b;
+  ASSERT_TRUE(loader.next(b));
+  EXPECT_EQ(b.range_bins, 8);
+  EXPECT_EQ(b.doppler_bins, 4);
+  const RangeDopplerCube full = src.ula_range_doppler(1);
+  EXPECT_DOUBLE_EQ(b.scale[1], normalization_divisor(full, p.known_mask(0), {}));
+  const CropWindow w = draw_crop(full, p.in_array, spec, 12);
+  const std::size_t plane = 8 * 4;
+  const float* sample1 = b.data.data() + 16 * 2 * plane;
+  EXPECT_FLOAT_EQ(sample1[0], static_cast<float>(full(0, static_cast<std::size_t>(w.range_start),
+                                                      static_cast<std::size_t>(w.doppler_start)).real() / b.scale[1]));
+}
+
 TEST(Augmentation, AsymmetricPartitionsAreNeverMirrored) {
   TaskConfig t;
   t.kind = TaskKind::Explicit;

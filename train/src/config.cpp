@@ -162,6 +162,18 @@ void read_data(ObjectReader r, DataConfig& d) {
   d.loader_threads = r.get_or<int>("loader_threads", d.loader_threads);
   d.prefetch_batches = r.get_or<int>("prefetch_batches", d.prefetch_batches);
   d.augment = r.get_or<bool>("augment", d.augment);
+  d.crop_range_bins = r.get_or<int>("crop_range_bins", d.crop_range_bins);
+  d.crop_doppler_bins = r.get_or<int>("crop_doppler_bins", d.crop_doppler_bins);
+  d.crops_per_frame = r.get_or<int>("crops_per_frame", d.crops_per_frame);
+  d.crop_signal_fraction = r.get_or<double>("crop_signal_fraction", d.crop_signal_fraction);
+  d.crop_signal_threshold_db = r.get_or<double>("crop_signal_threshold_db", d.crop_signal_threshold_db);
+  if (d.crop_range_bins < 0 || d.crop_range_bins > 65536) r.fail("crop_range_bins", "must be in 0..65536 (0 = whole axis)");
+  if (d.crop_doppler_bins < 0 || d.crop_doppler_bins > 65536)
+    r.fail("crop_doppler_bins", "must be in 0..65536 (0 = whole axis)");
+  if (d.crops_per_frame < 1 || d.crops_per_frame > 1024) r.fail("crops_per_frame", "must be in 1..1024");
+  if (!(d.crop_signal_fraction >= 0 && d.crop_signal_fraction <= 1))
+    r.fail("crop_signal_fraction", "must be in [0, 1]");
+  if (!std::isfinite(d.crop_signal_threshold_db)) r.fail("crop_signal_threshold_db", "must be finite");
   if (d.max_train_frames < 0) r.fail("max_train_frames", "must be >= 0 (0 = all)");
   if (d.max_val_frames < 0) r.fail("max_val_frames", "must be >= 0 (0 = all)");
   if (d.loader_threads < 1 || d.loader_threads > 256) r.fail("loader_threads", "must be in 1..256");
@@ -242,7 +254,12 @@ std::string train_config_to_json(const TrainConfig& c) {
             {"max_val_frames", c.data.max_val_frames},
             {"loader_threads", c.data.loader_threads},
             {"prefetch_batches", c.data.prefetch_batches},
-            {"augment", c.data.augment}};
+            {"augment", c.data.augment},
+            {"crop_range_bins", c.data.crop_range_bins},
+            {"crop_doppler_bins", c.data.crop_doppler_bins},
+            {"crops_per_frame", c.data.crops_per_frame},
+            {"crop_signal_fraction", c.data.crop_signal_fraction},
+            {"crop_signal_threshold_db", c.data.crop_signal_threshold_db}};
   if (c.data.normalization == NormalizationMode::Fixed) d["normalization_scale"] = c.data.normalization_scale;
   j["data"] = d;
   return j.dump(2) + "\n";

@@ -71,6 +71,84 @@ void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint6
   for (std::size_t i = 0; i < cube.size(); ++i) cube.data()[i] *= rot;
 }
 
+CropSpec crop_spec(const DataConfig& data) {
+  CropSpec c;
+  c.range_bins = data.crop_range_bins;
+  c.doppler_bins = data.crop_doppler_bins;
+  c.signal_fraction = data.crop_signal_fraction;
+  c.signal_threshold_db = data.crop_signal_threshold_db;
+  return c;
+}
+
+std::vector<std::size_t> signal_cells(const RangeDopplerCube& cube, const std::vector<bool>& in_array,
+                                      double threshold_db) {
+  if (in_array.size() != cube.dim(0))
+    throw Error("signal_cells: array mask has " + std::to_string(in_array.size()) + " entries, cube " +
+                std::to_string(cube.dim(0)) + " channels");
+  const std::size_t plane = cube.dim(1) * cube.dim(2);
+  std::vector<float> power(plane, 0.0f), all;
+  int channels = 0;
+  for (std::size_t c = 0; c < cube.dim(0); ++c) {
+    if (!in_array[c]) continue;
+    ++channels;
+    const cfloat* p = cube.plane(c);
+    for (std::size_t i = 0; i < plane; ++i) {
+      const float e = std::norm(p[i]);
+      power[i] += e;
+      all.push_back(e);
+    }
+  }
+  std::vector<std::size_t> out;
+  if (channels == 0 || all.empty()) return out;
+  std::nth_element(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2), all.end());
+  constexpr double kLn2 = 0.6931471805599453;
+  const double noise = static_cast<double>(all[all.size() / 2]) / kLn2;
+  const double threshold = noise * std::pow(10.0, threshold_db / 10.0) * channels;
+  for (std::size_t i = 0; i < plane; ++i)
+    if (static_cast<double>(power[i]) > threshold) out.push_back(i);
+  return out;
+}
+
+CropWindow draw_crop(const RangeDopplerCube& cube, const std::vector<bool>& in_array, const CropSpec& spec,
+                     std::uint64_t seed) {
+  const int nr = static_cast<int>(cube.dim(1)), nd = static_cast<int>(cube.dim(2));
+  CropWindow w;
+  w.range_bins = spec.range_bins > 0 ? std::min(spec.range_bins, nr) : nr;
+  w.doppler_bins = spec.doppler_bins > 0 ? std::min(spec.doppler_bins, nd) : nd;
+  std::uint64_t state = mix64(seed);
+  constexpr std::uint64_t kFractionSteps = std::uint64_t{1} << 24;
+  const bool on_signal = static_cast<double>(uniform_below(state, kFractionSteps)) <
+                         spec.signal_fraction * static_cast<double>(kFractionSteps);
+  int centre_r = 0, centre_d = 0;
+  std::vector<std::size_t> cells;
+  if (on_signal) cells = signal_cells(cube, in_array, spec.signal_threshold_db);
+  if (!cells.empty()) {
+    const std::size_t cell = cells[uniform_below(state, cells.size())];
+    centre_r = static_cast<int>(cell / static_cast<std::size_t>(nd));
+    centre_d = static_cast<int>(cell % static_cast<std::size_t>(nd));
+  } else {  // uniform placement, also when a frame has no signal cell
+    centre_r = static_cast<int>(uniform_below(state, static_cast<std::uint64_t>(nr)));
+    centre_d = static_cast<int>(uniform_below(state, static_cast<std::uint64_t>(nd)));
+  }
+  w.range_start = std::clamp(centre_r - w.range_bins / 2, 0, nr - w.range_bins);
+  w.doppler_start = std::clamp(centre_d - w.doppler_bins / 2, 0, nd - w.doppler_bins);
+  return w;
+}
+
+RangeDopplerCube crop_cube(const RangeDopplerCube& cube, const CropWindow& w) {
+  if (w.range_start < 0 || w.doppler_start < 0 || w.range_bins < 1 || w.doppler_bins < 1 ||
+      static_cast<std::size_t>(w.range_start + w.range_bins) > cube.dim(1) ||
+      static_cast<std::size_t>(w.doppler_start + w.doppler_bins) > cube.dim(2))
+    throw Error("crop_cube: window outside the cube");
+  RangeDopplerCube out(cube.dim(0), static_cast<std::size_t>(w.range_bins), static_cast<std::size_t>(w.doppler_bins));
+  for (std::size_t c = 0; c < cube.dim(0); ++c)
+    for (int r = 0; r < w.range_bins; ++r) {
+      const cfloat* src = &cube(c, static_cast<std::size_t>(w.range_start + r), static_cast<std::size_t>(w.doppler_start));
+      std::copy(src, src + w.doppler_bins, &out(c, static_cast<std::size_t>(r), 0));
+    }
+  return out;
+}
+
 void fill_batch_slot(Batch& b, int slot, const RangeDopplerCube& cube, const std::vector<bool>& known,
                      double divisor, int frame_index) {
   if (static_cast<int>(cube.dim(0)) != b.channels || static_cast<int>(cube.dim(1)) != b.range_bins ||
@@ -133,8 +211,11 @@ double FrameSource::estimate_fixed_scale(const std::vector<int>& frames, int max
 // ---- BatchLoader -----------------------------------------------------------------------------------------
 
 BatchLoader::BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads,
-                         int prefetch)
-    : source_(source), batches_(std::move(batches)), prefetch_(static_cast<std::size_t>(std::max(1, prefetch))) {
+                         int prefetch, CropSpec crop)
+    : source_(source),
+      batches_(std::move(batches)),
+      prefetch_(static_cast<std::size_t>(std::max(1, prefetch))),
+      crop_(crop) {
   const int n = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, batches_.size()))));
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker(); });
 }
@@ -153,8 +234,9 @@ Batch BatchLoader::build(std::size_t index) const {
   Batch b;
   b.size = static_cast<int>(items.size());
   b.channels = source_.partition().ula_channels;
-  b.range_bins = source_.range_bins();
-  b.doppler_bins = source_.doppler_bins();
+  b.range_bins = crop_.range_bins > 0 ? std::min(crop_.range_bins, source_.range_bins()) : source_.range_bins();
+  b.doppler_bins =
+      crop_.doppler_bins > 0 ? std::min(crop_.doppler_bins, source_.doppler_bins()) : source_.doppler_bins();
   const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
   b.data.assign(static_cast<std::size_t>(b.size) * b.channels * 2 * plane, 0.0f);
   b.known.assign(static_cast<std::size_t>(b.size) * b.channels, 0.0f);
@@ -165,7 +247,9 @@ Batch BatchLoader::build(std::size_t index) const {
     RangeDopplerCube cube = source_.ula_range_doppler(it.frame);
     if (it.augment_seed != 0) augment_cube(cube, source_.partition(), it.augment_seed);
     const std::vector<bool> known = source_.partition().known_mask(it.mask_seed, it.fixed_missing);
-    fill_batch_slot(b, i, cube, known, normalization_divisor(cube, known, source_.normalization()), it.frame);
+    const double divisor = normalization_divisor(cube, known, source_.normalization());
+    if (crop_.active()) cube = crop_cube(cube, draw_crop(cube, source_.partition().in_array, crop_, it.crop_seed));
+    fill_batch_slot(b, i, cube, known, divisor, it.frame);
   }
   return b;
 }

@@ -128,16 +128,41 @@ void write_loss_curve(const std::string& path, const CheckpointInfo& info, int s
 // Separates the augmentation seeds from the mask seeds drawn from the same (run seed, epoch, frame).
 constexpr std::uint64_t kAugmentStream = 0x61756d656e74ULL;
 
-std::vector<std::vector<LoadItem>> make_batches(const std::vector<int>& frames, int batch, int rank, int world,
-                                                std::uint64_t seed, int epoch, bool augment) {
+// Separates the crop seeds likewise.
+constexpr std::uint64_t kCropStream = 0x63726f70ULL;
+
+// The epoch's training samples: each frame crops_per_frame times (copy k of a frame gets its own mask,
+// augmentation and crop seeds; copy 0 keeps the seeds of a run without crops), in a seeded order.
+struct FrameCopy {
+  int frame = 0;
+  int copy = 0;
+};
+
+std::vector<FrameCopy> epoch_order(const std::vector<int>& frames, int crops_per_frame, std::uint64_t seed, int epoch) {
+  std::vector<FrameCopy> samples;
+  for (int k = 0; k < crops_per_frame; ++k)
+    for (int f : frames) samples.push_back({f, k});
+  // Shuffling positions permutes exactly as shuffling the frame list did before crops existed.
+  std::vector<int> position(samples.size());
+  for (std::size_t i = 0; i < position.size(); ++i) position[i] = static_cast<int>(i);
+  seeded_shuffle(position, mix64(seed ^ (0x65706f6368ULL + static_cast<std::uint64_t>(epoch))));  // "epoch"
+  std::vector<FrameCopy> order;
+  for (int p : position) order.push_back(samples[static_cast<std::size_t>(p)]);
+  return order;
+}
+
+std::vector<std::vector<LoadItem>> make_batches(const std::vector<FrameCopy>& samples, int batch, int rank,
+                                                int world, std::uint64_t seed, int epoch, bool augment) {
   std::vector<std::vector<LoadItem>> out;
-  for (std::size_t start = 0; start < frames.size(); start += static_cast<std::size_t>(batch)) {
+  for (std::size_t start = 0; start < samples.size(); start += static_cast<std::size_t>(batch)) {
     std::vector<LoadItem> local;
-    const std::size_t end = std::min(frames.size(), start + static_cast<std::size_t>(batch));
+    const std::size_t end = std::min(samples.size(), start + static_cast<std::size_t>(batch));
     for (std::size_t i = start; i < end; ++i)
       if (static_cast<int>((i - start) % static_cast<std::size_t>(world)) == rank) {
-        const std::uint64_t mask = mask_seed(seed, epoch, frames[i]);
-        local.push_back({frames[i], mask, 0, augment ? (mix64(mask ^ kAugmentStream) | 1) : 0});
+        std::uint64_t mask = mask_seed(seed, epoch, samples[i].frame);
+        if (samples[i].copy > 0) mask = mix64(mask + static_cast<std::uint64_t>(samples[i].copy));
+        local.push_back({samples[i].frame, mask, 0, augment ? (mix64(mask ^ kAugmentStream) | 1) : 0,
+                         mix64(mask ^ kCropStream)});
       }
     out.push_back(std::move(local));
   }
@@ -246,7 +271,8 @@ TrainSummary train_model(const TrainOptions& opt) {
     source.set_normalization(norm);
   }
 
-  const int steps_per_epoch = static_cast<int>((train_frames.size() + cfg.batch_size - 1) / cfg.batch_size);
+  const std::size_t samples_per_epoch = train_frames.size() * static_cast<std::size_t>(cfg.data.crops_per_frame);
+  const int steps_per_epoch = static_cast<int>((samples_per_epoch + cfg.batch_size - 1) / cfg.batch_size);
   const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * cfg.epochs;
 
   // ---- model and optimiser ----
@@ -331,13 +357,13 @@ TrainSummary train_model(const TrainOptions& opt) {
   const int last_epoch = opt.stop_after_epoch > 0 ? std::min(cfg.epochs, opt.stop_after_epoch) : cfg.epochs;
   for (int epoch = info.epoch + 1; epoch <= last_epoch; ++epoch) {
     const auto epoch_start = Clock::now();
-    std::vector<int> order = train_frames;
-    seeded_shuffle(order, mix64(cfg.seed ^ (0x65706f6368ULL + static_cast<std::uint64_t>(epoch))));  // "epoch"
+    const std::vector<FrameCopy> order = epoch_order(train_frames, cfg.data.crops_per_frame, cfg.seed, epoch);
     auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch, cfg.data.augment);
     std::vector<int> global_sizes;
     for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
       global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));
-    BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches);
+    BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches,
+                       crop_spec(cfg.data));
     net->train();
     double epoch_loss = 0, lr = 0;
     Batch b;

@@ -87,6 +87,13 @@ struct DataConfig {
   bool augment = true;                  // training frames only: a seeded random global phase and, when the
                                         // partition is mirror-symmetric, a seeded channel-order reversal
                                         // (the mirrored scene). Both are exact symmetries of a ULA. Default on
+  // Training crops (validation and evaluation always use whole frames). A crop is a window of
+  // crop_range_bins x crop_doppler_bins range-Doppler cells; 0 on an axis = the whole axis; both 0 = no crops.
+  int crop_range_bins = 0;              // bins; default 0 (whole frame)
+  int crop_doppler_bins = 0;            // bins; default 0 (whole frame)
+  int crops_per_frame = 1;              // training samples drawn from each frame per epoch; default 1
+  double crop_signal_fraction = 0.75;   // share of crops centred on a signal cell (else uniform); default 0.75
+  double crop_signal_threshold_db = 10; // dB above the frame's noise that makes a cell a signal cell; default 10
 };
 
 struct TrainConfig {

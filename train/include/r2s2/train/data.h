@@ -46,6 +46,29 @@ double normalization_divisor(const RangeDopplerCube& ula_rd, const std::vector<b
 bool mirror_symmetric(const Partition& partition);
 void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint64_t seed);
 
+// Training crops (DataConfig crop_*): a window of the ULA cube, centred on a signal cell with probability
+// signal_fraction, else placed uniformly. Signal cells: mean |x|^2 over the in-array channels above
+// noise * 10^(signal_threshold_db / 10), with noise = median over the in-array cells of |x|^2 / ln 2 (the
+// median of an exponential variable, i.e. of complex Gaussian noise power, is ln 2 times its mean).
+struct CropSpec {
+  int range_bins = 0;              // 0 = whole axis
+  int doppler_bins = 0;            // 0 = whole axis
+  double signal_fraction = 0.75;   // in [0, 1]
+  double signal_threshold_db = 10;  // dB
+  bool active() const { return range_bins > 0 || doppler_bins > 0; }
+};
+CropSpec crop_spec(const DataConfig& data);
+// Flat (range * doppler_bins + Doppler) indices of the signal cells, ascending.
+std::vector<std::size_t> signal_cells(const RangeDopplerCube& ula_rd, const std::vector<bool>& in_array,
+                                      double threshold_db);
+struct CropWindow {
+  int range_start = 0, doppler_start = 0, range_bins = 0, doppler_bins = 0;
+};
+// The window of one crop, drawn from `seed` (never outside the cube; an axis larger than the cube is whole).
+CropWindow draw_crop(const RangeDopplerCube& ula_rd, const std::vector<bool>& in_array, const CropSpec& spec,
+                     std::uint64_t seed);
+RangeDopplerCube crop_cube(const RangeDopplerCube& ula_rd, const CropWindow& window);
+
 struct Batch {
   int size = 0, channels = 0, range_bins = 0, doppler_bins = 0;
   std::vector<float> data;    // (size, channels, 2, range, Doppler): normalised full ULA cube, real then imaginary
@@ -92,13 +115,16 @@ struct LoadItem {
   std::uint64_t mask_seed = 0; // seeds the missing-channel mask (ignored by fixed partitions)
   int fixed_missing = 0;       // > 0: zero exactly this many channels (missing task evaluation)
   std::uint64_t augment_seed = 0;  // != 0: augment this sample (DataConfig::augment), drawn from this seed
+  std::uint64_t crop_seed = 0;     // the loader's crop window is drawn from this seed (used when it crops)
 };
 
 // Prepares batches in order on worker threads. At most `prefetch` batches exist at once (being built or
 // waiting), so memory is prefetch * batch bytes. Worker exceptions are rethrown by next().
 class BatchLoader {
  public:
-  BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads, int prefetch);
+  // crop: when active, every sample is a crop of its frame (the normalisation divisor is the whole frame's).
+  BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads, int prefetch,
+              CropSpec crop = {});
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -116,6 +142,7 @@ class BatchLoader {
   const FrameSource& source_;
   std::vector<std::vector<LoadItem>> batches_;
   std::size_t prefetch_;
+  CropSpec crop_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::size_t, Batch> ready_;
