@@ -1,6 +1,7 @@
 #include "r2s2/train/reconstructor.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "checkpoint_io.h"
 #include "loss.h"
@@ -15,7 +16,31 @@ namespace r2s2::train {
 
 using namespace detail;
 
+std::string ula_layout_difference(const RadarConfig& model_radar, const RadarConfig& radar) {
+  const UniformLine a = model_radar.azimuth_ula(), b = radar.azimuth_ula();
+  if (a.channels.size() != b.channels.size())
+    return "its azimuth ULA has " + std::to_string(b.channels.size()) + " channels, the model's " +
+           std::to_string(a.channels.size());
+  // 1e-3 of an element spacing: far below any real layout change, far above JSON rounding.
+  constexpr double kSpacingTolerance = 1e-3;
+  const double sa = a.spacing_m / model_radar.wavelength_m(), sb = b.spacing_m / radar.wavelength_m();
+  if (std::abs(sa - sb) > kSpacingTolerance * sa)
+    return "its ULA spacing is " + std::to_string(sb) + " wavelengths, the model's " + std::to_string(sa);
+  const std::vector<VirtualChannel> va = model_radar.virtual_array(), vb = radar.virtual_array();
+  for (std::size_t i = 0; i < a.channels.size(); ++i) {
+    const int ta = va[static_cast<std::size_t>(a.channels[i])].tdm_slot, tb = vb[static_cast<std::size_t>(b.channels[i])].tdm_slot;
+    if (ta != tb)
+      return "ULA position " + std::to_string(i) + " is fired in TDM slot " + std::to_string(tb) + ", in the model's " +
+             std::to_string(ta);
+  }
+  if (model_radar.num_tx_in_order() != radar.num_tx_in_order())
+    return "it fires " + std::to_string(radar.num_tx_in_order()) + " TDM transmitters, the model's " +
+           std::to_string(model_radar.num_tx_in_order());
+  return {};
+}
+
 struct Reconstructor::Impl {
+  std::string path;
   CheckpointInfo info;
   R2S2Net net{nullptr};
   std::unique_ptr<RangeDopplerProcessor> processor;
@@ -26,6 +51,7 @@ struct Reconstructor::Impl {
 Reconstructor::Reconstructor(const std::string& path, int threads) : impl_(std::make_unique<Impl>()) {
   configure_threads(threads);
   CheckpointData d = load_checkpoint(path);
+  impl_->path = path;
   impl_->info = d.info;
   ModelSpec spec;
   spec.ula_channels = d.info.ula_channels;
@@ -58,12 +84,16 @@ RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc) const {
   return extract_ula(impl_->processor->process(adc), impl_->info.radar);
 }
 
+void Reconstructor::check_radar(const RadarConfig& radar, const std::string& source) const {
+  const std::string diff = ula_layout_difference(impl_->info.radar, radar);
+  if (!diff.empty())
+    throw Error(source + ": radar '" + radar.name + "' does not match the model " + impl_->path + " (trained on '" +
+                impl_->info.radar.name + "'): " + diff);
+}
+
 RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const {
+  check_radar(radar, "input");
   RangeDopplerProcessor p(radar, range_doppler_options(impl_->info.config.data));
-  const UniformLine ula = radar.azimuth_ula();
-  if (static_cast<int>(ula.channels.size()) != ula_channels())
-    throw Error("radar '" + radar.name + "' has a " + std::to_string(ula.channels.size()) +
-                "-channel azimuth ULA; the model was trained on " + std::to_string(ula_channels()));
   return extract_ula(p.process(adc), radar);
 }
 

@@ -19,6 +19,7 @@
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/train/data.h"
+#include "r2s2/train/reconstructor.h"
 #include "torch_util.h"
 
 namespace r2s2::train {
@@ -251,9 +252,12 @@ TrainSummary train_model(const TrainOptions& opt) {
   const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
   const int ula_n = static_cast<int>(manifest.radar.azimuth_ula().channels.size());
   const Partition partition = make_partition(cfg.task, ula_n);
-  if (!init.model.empty() && init.info.ula_channels != ula_n)
-    throw Error(opt.init_checkpoint + ": trained on a " + std::to_string(init.info.ula_channels) +
-                "-channel ULA, the dataset's radar has " + std::to_string(ula_n));
+  if (!init.model.empty()) {
+    const std::string diff = ula_layout_difference(init.info.radar, manifest.radar);
+    if (!diff.empty())
+      throw Error(opt.init_checkpoint + ": trained on radar '" + init.info.radar.name + "', which does not match " +
+                  opt.dataset_dir + " (radar '" + manifest.radar.name + "'): " + diff);
+  }
   FrameSource source(opt.dataset_dir, cfg.data, partition, norm);
   std::vector<int> train_frames = manifest.frame_indices(Split::Train);
   std::vector<int> val_frames = manifest.frame_indices(Split::Validation);

@@ -12,6 +12,10 @@
 
 namespace r2s2::train {
 
+// The first difference between two radars' azimuth-ULA layouts that a channel-completion model depends on
+// (size, spacing in wavelengths, TDM slot per ULA position), in words; empty when they agree.
+std::string ula_layout_difference(const RadarConfig& model_radar, const RadarConfig& radar);
+
 class Reconstructor {
  public:
   // threads: LibTorch intra-op threads (0 = all cores). Throws r2s2::Error on a bad checkpoint.
@@ -26,6 +30,11 @@ class Reconstructor {
   int ula_channels() const;
   // The partition's measured positions (missing task: all, i.e. nothing to fill unless the caller says so).
   std::vector<bool> default_known() const;
+
+  // Throws r2s2::Error naming `source`, the checkpoint and the difference when `radar`'s channel layout is not
+  // the training radar's: azimuth ULA size, element spacing in wavelengths, or the TDM slot of any ULA
+  // position. A model predicts channels from a learned array geometry; any of these changes it.
+  void check_radar(const RadarConfig& radar, const std::string& source) const;
 
   // ULA range-Doppler cube (N, R, D) of an ADC frame, processed exactly as in training.
   RangeDopplerCube ula_range_doppler(const AdcCube& adc) const;
