@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "r2s2/core/baselines.h"
 #include "r2s2/core/beamform.h"
@@ -14,13 +15,25 @@
 namespace r2s2::train::detail {
 
 const std::vector<std::string>& baseline_names() {
-  static const std::vector<std::string> names = {"zero_fill", "linear", "cubic", "burg"};
+  static const std::vector<std::string> names = {"zero_fill", "linear", "cubic", "burg", "plane_wave"};
   return names;
 }
 
 void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads) {
   ReconstructionOptions o;
   o.threads = threads;
+  reconstruct_channels(cube, known, parse_reconstruction(method), o);
+}
+
+void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads,
+                          const RadarConfig& radar) {
+  ReconstructionOptions o;
+  o.threads = threads;
+  set_tdm_slots(o, radar);
+  if (o.tdm_slot_of_channel.size() != cube.dim(0))
+    throw Error("baseline " + method + ": radar '" + radar.name + "' has a " +
+                std::to_string(o.tdm_slot_of_channel.size()) + "-channel azimuth ULA but the cube has " +
+                std::to_string(cube.dim(0)) + " channels");
   reconstruct_channels(cube, known, parse_reconstruction(method), o);
 }
 

@@ -13,10 +13,14 @@ struct SeamMetrics {
   double rd_l1 = 0, rd_psnr_db = 0, bf_l1 = 0, bf_psnr_db = 0;
 };
 
-// Baseline names as metrics.json uses them: zero_fill, linear, cubic, burg.
+// Baseline names as metrics.json uses them: zero_fill, linear, cubic, burg, plane_wave.
 const std::vector<std::string>& baseline_names();
-// Fills the channels where known is false with the named core baseline (ULA cube, in place).
+// Fills the channels where known is false with the named core baseline (ULA cube, in place). Without the radar
+// the TDM-aware baselines (burg, plane_wave) see no TDM slot structure.
 void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads);
+// The same with the TDM slot of each azimuth-ULA channel taken from the radar (the cube must be its ULA cube).
+void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads,
+                          const RadarConfig& radar);
 // Paper metrics of one frame (core's reconstruction_metrics).
 SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& label, const std::vector<int>& evaluated,
                           int beam_nfft);
