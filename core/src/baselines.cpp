@@ -37,7 +37,8 @@ void set_tdm_slots(ReconstructionOptions& options, const RadarConfig& radar) {
   const UniformLine ula = radar.azimuth_ula();
   const std::vector<VirtualChannel> virtual_channels = radar.virtual_array();
   options.tdm_slot_of_channel.clear();
-  for (int v : ula.channels) options.tdm_slot_of_channel.push_back(virtual_channels.at(static_cast<std::size_t>(v)).tdm_slot);
+  for (int v : ula.channels)
+    options.tdm_slot_of_channel.push_back(virtual_channels.at(static_cast<std::size_t>(v)).tdm_slot);
   options.tdm_slots = std::max(1, radar.num_tx_in_order());
 }
 
@@ -232,8 +233,9 @@ class ChannelFiller {
       const double aperture = static_cast<double>(known_.back() - known_.front() + 1);
       second_wave_level_ = noise_power * std::log(aperture / options.plane_wave_second_false_alarm);
     }
-    const bool wave_search = method == ReconstructionMethod::PlaneWave ||
-                             (method == ReconstructionMethod::Burg && options.burg_tdm && !options.tdm_slot_of_channel.empty());
+    const bool burg_search =
+        method == ReconstructionMethod::Burg && options.burg_tdm && !options.tdm_slot_of_channel.empty();
+    const bool wave_search = method == ReconstructionMethod::PlaneWave || burg_search;
     if (wave_search) {
       make_hypotheses(options);
       make_grid();
@@ -315,7 +317,8 @@ class ChannelFiller {
     if (!(o.burg_min_error_ratio >= 0.0 && o.burg_min_error_ratio < 1.0))
       throw Error("reconstruct: burg_min_error_ratio must be in [0, 1), got " + std::to_string(o.burg_min_error_ratio));
     if (!std::isfinite(o.noise_power))
-      throw Error("reconstruct: noise_power must be finite (negative = estimate), got " + std::to_string(o.noise_power));
+      throw Error("reconstruct: noise_power must be finite (negative = estimate), got " +
+                  std::to_string(o.noise_power));
     if (!(o.gate_false_alarm > 0.0 && o.gate_false_alarm < 1.0))
       throw Error("reconstruct: gate_false_alarm must be in (0, 1), got " + std::to_string(o.gate_false_alarm));
     if (o.plane_wave_max_waves < 1 || o.plane_wave_max_waves > 2)

@@ -436,7 +436,8 @@ TEST(Baselines, NoiseEstimateIsTheMedianPowerOverLn2) {
   // Every 10th Doppler bin holds a target 40 dB above the noise in every channel.
   for (std::size_t c = 0; c < kChannels; ++c)
     for (std::size_t r = 0; r < ranges; ++r)
-      for (std::size_t d = 0; d < dopplers; d += 10) cube(c, r, d) += to_cfloat(std::polar(100.0 * std::sqrt(sigma2), 0.1 * static_cast<double>(c)));
+      for (std::size_t d = 0; d < dopplers; d += 10)
+        cube(c, r, d) += to_cfloat(std::polar(100.0 * std::sqrt(sigma2), 0.1 * static_cast<double>(c)));
   const double f = std::ceil(dopplers / 10.0) / dopplers;  // 7 of 64 bins: f = 0.109
   const double expected = -std::log(1.0 - 0.5 / (1.0 - f)) / std::log(2.0);
   EXPECT_GT(expected, 1.15);  // the contamination is visible (f ~ 0.1 gives +17 %) ...
@@ -479,7 +480,8 @@ TEST(Baselines, GatedBaselinesGiveZerosOnNoiseOnly) {
       EXPECT_GT(nonzero, 0u) << pattern.name << " " << reconstruction_name(method);
       // A plane wave 20 dB above the noise in cell (5, 7) passes and is filled.
       Array3<cfloat> target = noise;
-      for (std::size_t c = 0; c < kChannels; ++c) target(c, 5, 7) += to_cfloat(std::polar(10.0, 0.4 * static_cast<double>(c)));
+      for (std::size_t c = 0; c < kChannels; ++c)
+        target(c, 5, 7) += to_cfloat(std::polar(10.0, 0.4 * static_cast<double>(c)));
       o.noise_gate = true;
       reconstruct_channels(target, pattern.known, method, o);
       for (std::size_t c = 0; c < kChannels; ++c)
@@ -603,7 +605,8 @@ TEST(Baselines, PlaneWaveAtThirtyDbReachesTheCramerRaoBoundWithTheTdmStep) {
       right_hypothesis += plane_wave_fit(x, t.known, o).tdm_hypothesis == h;
       reconstruct_vector(x, t.known, ReconstructionMethod::PlaneWave, o);
       for (int c = 0; c < n; ++c)
-        mse[static_cast<std::size_t>(c)] += std::norm(x[static_cast<std::size_t>(c)] - truth[static_cast<std::size_t>(c)]) / trials;
+        mse[static_cast<std::size_t>(c)] +=
+            std::norm(x[static_cast<std::size_t>(c)] - truth[static_cast<std::size_t>(c)]) / trials;
     }
     EXPECT_EQ(right_hypothesis, trials) << t.name;
     for (int c = 0; c < n; ++c) {
@@ -636,7 +639,8 @@ TEST(Baselines, PlaneWaveFitsTwoWavesWhenAsked) {
   reconstruct_vector(x, known, ReconstructionMethod::PlaneWave, o);
   for (int c = 0; c < kChannels; ++c) {
     const double tolerance = ls_rounding_bound(known, c) * (1 + amp2) * conditioning;
-    EXPECT_LE(std::abs(x[static_cast<std::size_t>(c)] - truth[static_cast<std::size_t>(c)]), tolerance) << "channel " << c;
+    EXPECT_LE(std::abs(x[static_cast<std::size_t>(c)] - truth[static_cast<std::size_t>(c)]), tolerance)
+        << "channel " << c;
   }
   // One exact wave: the one-wave residual is rounding, so no second wave is tried.
   auto one = [&](double c) { return std::polar(1.0, k1 * c + 0.2); };
@@ -666,7 +670,8 @@ TEST(Baselines, PlaneWaveKeepsASecondWaveOnlyWhenTheDataHoldsOne) {
     while (std::abs(std::remainder(k2 - k1, 2 * kPi)) < 2 * 2 * kPi / 16) k2 = uniform(rng);
     std::vector<cfloat> x1(kChannels), x2(kChannels);
     for (int c = 0; c < kChannels; ++c) {
-      const std::complex<double> n(g(rng), g(rng)), w1 = std::polar(1.0, k1 * c + p1), w2 = std::polar(1.0, k2 * c + p2);
+      const std::complex<double> n(g(rng), g(rng));
+      const std::complex<double> w1 = std::polar(1.0, k1 * c + p1), w2 = std::polar(1.0, k2 * c + p2);
       x1[static_cast<std::size_t>(c)] = to_cfloat(w1 + n);
       x2[static_cast<std::size_t>(c)] = to_cfloat(w1 + w2 + n);
     }
@@ -676,10 +681,8 @@ TEST(Baselines, PlaneWaveKeepsASecondWaveOnlyWhenTheDataHoldsOne) {
   EXPECT_LE(spurious, kMaxSpuriousSecondWaves);
   EXPECT_EQ(found, draws);
   // Without sigma^2 there is no test level: one wave only.
-  EXPECT_EQ(plane_wave_fit(sampled([](double c) { return std::polar(1.0, 0.3 * c) + std::polar(1.0, -2.0 * c); }, known),
-                           known)
-                .frequency_rad.size(),
-            1u);
+  auto pair = [](double c) { return std::polar(1.0, 0.3 * c) + std::polar(1.0, -2.0 * c); };
+  EXPECT_EQ(plane_wave_fit(sampled(pair, known), known).frequency_rad.size(), 1u);
 }
 
 // Burg with the TDM slots: the pi step of an odd alias is removed before the AR fit, so a stepped plane wave
@@ -735,11 +738,13 @@ TEST(Baselines, BurgOrderCriterionPicksTheTrueOrder) {
   const int draws = 300;
   for (int p = 1; p <= 3; ++p) {
     std::vector<int> chosen(5, 0);
-    for (int draw = 0; draw < draws; ++draw) ++chosen[static_cast<std::size_t>(burg_selected_order(ar_process(p, rng), known))];
+    for (int draw = 0; draw < draws; ++draw)
+      ++chosen[static_cast<std::size_t>(burg_selected_order(ar_process(p, rng), known))];
     EXPECT_GE(chosen[static_cast<std::size_t>(p)], kMinTrueOrderShare * draws) << "AR(" << p << ")";
     for (int q = 0; q < 5; ++q)
       if (q != p) {
-        EXPECT_LT(chosen[static_cast<std::size_t>(q)], chosen[static_cast<std::size_t>(p)]) << "AR(" << p << ") vs " << q;
+        EXPECT_LT(chosen[static_cast<std::size_t>(q)], chosen[static_cast<std::size_t>(p)])
+            << "AR(" << p << ") vs " << q;
       }
   }
   const double centre = 7.5, d = 0.5 - (-1.2);

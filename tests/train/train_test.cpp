@@ -220,11 +220,11 @@ TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
   e.quiet = true;
   EvalSummary m = evaluate(e);
   EXPECT_EQ(m.frames, 3);
-  ASSERT_EQ(m.methods.size(), 5u);
+  ASSERT_EQ(m.methods.size(), 6u);  // model and the 5 core baselines
   const auto j = nlohmann::json::parse(read_text_file(e.out_dir + "/metrics.json"));
   EXPECT_EQ(j["task"], "superres");
   EXPECT_EQ(j["frames"], 3);
-  for (const char* name : {"model", "zero_fill", "linear", "cubic", "burg"})
+  for (const char* name : {"model", "zero_fill", "linear", "cubic", "burg", "plane_wave"})
     for (const char* key : {"rd_l1", "rd_psnr_db", "bf_l1", "bf_psnr_db"})
       EXPECT_TRUE(j["methods"][name][key].is_number()) << name << "." << key;
   EXPECT_EQ(j.size(), 3u);
