@@ -9,7 +9,7 @@ namespace r2s2::tools {
 namespace {
 
 void add_eval(CLI::App& app) {
-  auto* cmd = app.add_subcommand("eval", "Evaluate a model and the baselines (zero-fill, linear, cubic, Burg)");
+  auto* cmd = app.add_subcommand("eval", "Evaluate a model against the baselines and the oracle_gated reference");
   auto o = std::make_shared<train::EvalOptions>();
   cmd->add_option("--model", o->model_path, "Checkpoint (RUN/best.pt)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--data", o->dataset_dir, "Dataset directory")->required();
@@ -22,7 +22,16 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--beam-nfft", o->beam_nfft, "FFT length over channels for beamformer metrics (0 = channels)");
   cmd->add_option("--missing-count", o->fixed_missing, "missing task: zero exactly this many channels (0 = random)");
   cmd->add_option("--threads", o->threads, "Threads (0 = all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--no-baselines", [o](std::int64_t) { o->baselines = false; }, "Evaluate the model only");
+  cmd->add_option("--signal-db", o->signal_over_noise_db,
+                  "Signal cells: label power this many dB above the frame's noise (signal L1, noise leak)")
+      ->capture_default_str();
+  cmd->add_option("--bootstrap-resamples", o->bootstrap_resamples, "Resamples of the 95 % intervals over frame groups")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--bootstrap-seed", o->bootstrap_seed, "Seed of the bootstrap draws (recorded in metrics.json)")
+      ->capture_default_str();
+  cmd->add_flag("--no-baselines", [o](std::int64_t) { o->baselines = false; },
+                "Evaluate the model only (no baselines, no oracle_gated)");
   cmd->callback([o] {
     const train::EvalSummary s = train::evaluate(*o);
     std::cout << train::metrics_markdown(s);

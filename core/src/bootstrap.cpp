@@ -59,6 +59,7 @@ std::vector<BootstrapInterval> bootstrap_mean(const std::vector<std::vector<doub
     for (std::size_t g = 0; g < G; ++g) a += sum[g * S + s], n += count[g * S + s];
     if (n > 0) out[s].mean = a / n;
   }
+  if (G < 2) return out;  // one group: the interval is undefined (see bootstrap.h)
   std::mt19937_64 rng(o.seed);
   std::vector<std::vector<double>> stats(S);
   for (auto& v : stats) v.reserve(static_cast<std::size_t>(o.resamples));

@@ -121,6 +121,10 @@ TEST(Bootstrap, SeededUndefinedValuesSkippedAndBadInputRejected) {
   EXPECT_NEAR(h.mean, mean / 18, kExact);
   EXPECT_LT(h.lo, h.mean);
   EXPECT_GT(h.hi, h.mean);
+  // One group (a single recording): no between-group spread to measure, so no interval.
+  const BootstrapInterval single = bootstrap_mean(v, std::vector<std::string>(20, "recording"));
+  EXPECT_NEAR(single.mean, a.mean, kExact);
+  EXPECT_TRUE(std::isnan(single.lo) && std::isnan(single.hi));
   const BootstrapInterval none = bootstrap_mean(std::vector<double>(4, nan), one_frame_per_group(4));
   EXPECT_TRUE(std::isnan(none.mean) && std::isnan(none.lo) && std::isnan(none.hi));
   // Several series share the draws: a series and its copy shifted by 1 get intervals shifted by 1.

@@ -218,20 +218,53 @@ TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
   e.threads = 1;
   e.image_frames = 1;
   e.quiet = true;
+  e.bootstrap_seed = 17;
   EvalSummary m = evaluate(e);
   EXPECT_EQ(m.frames, 3);
-  ASSERT_EQ(m.methods.size(), 5u);
+  EXPECT_EQ(m.groups, 3);  // one group per frame in the tiny dataset
+  std::vector<std::string> names = {"model"};
+  for (const auto& b : detail::baseline_names()) names.push_back(b);
+  names.push_back("oracle_gated");
+  ASSERT_EQ(m.methods.size(), names.size());
   const auto j = nlohmann::json::parse(read_text_file(e.out_dir + "/metrics.json"));
   EXPECT_EQ(j["task"], "superres");
+  EXPECT_EQ(j["split"], "val");
   EXPECT_EQ(j["frames"], 3);
-  for (const char* name : {"model", "zero_fill", "linear", "cubic", "burg"})
-    for (const char* key : {"rd_l1", "rd_psnr_db", "bf_l1", "bf_psnr_db"})
-      EXPECT_TRUE(j["methods"][name][key].is_number()) << name << "." << key;
-  EXPECT_EQ(j.size(), 3u);
+  EXPECT_EQ(j["groups"], 3);
+  EXPECT_EQ(j["signal_over_noise_db"], 10.0);
+  EXPECT_EQ(j["bootstrap"]["seed"], 17);
+  EXPECT_EQ(j["bootstrap"]["resamples"], 2000);
+  EXPECT_EQ(j["methods"].size(), names.size());
+  // Every figure of every method, with an interval that brackets the mean. Slack: JSON round trip of doubles.
+  constexpr double kJsonSlack = 1e-12;
+  for (const auto& name : names) {
+    ASSERT_TRUE(j["methods"].contains(name)) << name;
+    for (const char* key : {"rd_l1", "bf_l1", "rd_l1_cell", "bf_l1_cell", "signal_rd_l1", "signal_bf_l1", "noise_leak_db",
+                            "rd_psnr_db", "bf_psnr_db"}) {
+      const auto& v = j["methods"][name][key];
+      const auto& ci = j["methods"][name][std::string(key) + "_ci95"];
+      ASSERT_TRUE(ci.is_array() && ci.size() == 2) << name << "." << key;
+      if (std::string(key) == "noise_leak_db" && (name == "zero_fill" || name == "oracle_gated")) {
+        // Exact zeros on every noise cell: -inf dB, written as null, interval too.
+        EXPECT_TRUE(v.is_null() && ci[0].is_null() && ci[1].is_null()) << name << "." << key;
+        continue;
+      }
+      ASSERT_TRUE(v.is_number()) << name << "." << key;
+      ASSERT_TRUE(ci[0].is_number() && ci[1].is_number()) << name << "." << key;
+      EXPECT_LE(ci[0].get<double>(), v.get<double>() + kJsonSlack) << name << "." << key;
+      EXPECT_GE(ci[1].get<double>(), v.get<double>() - kJsonSlack) << name << "." << key;
+    }
+  }
   EXPECT_TRUE(file_exists(e.out_dir + "/metrics.md"));
-  // Zero-fill leaves the label channels empty: relative L1 of exactly 1 in range-Doppler space.
+  // Zero-fill leaves the label channels empty: paper and cell L1 of exactly 1 in range-Doppler space.
   constexpr double kTol = 1e-9;
   EXPECT_NEAR(j["methods"]["zero_fill"]["rd_l1"].get<double>(), 1.0, kTol);
+  EXPECT_NEAR(j["methods"]["zero_fill"]["rd_l1_cell"].get<double>(), 1.0, kTol);
+  EXPECT_NEAR(j["methods"]["zero_fill"]["signal_rd_l1"].get<double>(), 1.0, kTol);
+  // The oracle is the label on signal cells: exact there, and below zero-fill in the paper reading.
+  EXPECT_EQ(j["methods"]["oracle_gated"]["signal_rd_l1"].get<double>(), 0.0);
+  EXPECT_LT(j["methods"]["oracle_gated"]["rd_l1"].get<double>(), 1.0);
+  EXPECT_LT(j["methods"]["oracle_gated"]["bf_l1"].get<double>(), j["methods"]["zero_fill"]["bf_l1"].get<double>());
   for (const char* image : {"bev_input", "bev_pred", "bev_label", "rd_pred", "rd_label"})
     EXPECT_TRUE(file_exists(e.out_dir + "/frames/000008_" + image + ".png")) << image;
   EXPECT_TRUE(file_exists(s.last_path.substr(0, s.last_path.size() - 7) + "loss_curve.png"));

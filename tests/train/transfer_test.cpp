@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core_seam.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/train/transfer.h"
@@ -54,29 +55,48 @@ TEST(Transfer, WritesOneRowPerModelAndBudget) {
   EXPECT_EQ(s.task, "sparse");
   EXPECT_EQ(s.real_test_frames, 3);
   EXPECT_EQ(s.sim_val_frames, 2);
+  EXPECT_EQ(s.real_test_groups, 3);  // the tiny datasets give every frame its own group
 
   const auto j = nlohmann::json::parse(read_text_file(o.out_dir + "/transfer.json"));
-  // Expected rows: 4 baselines, sim-only, then per budget the fine-tuned model (and at "all" first the
-  // real-only model; real_only_per_budget is off by default).
-  const std::vector<std::pair<std::string, nlohmann::json>> want = {
-      {"zero_fill", nullptr}, {"linear", nullptr},    {"cubic", nullptr},        {"burg", nullptr},
-      {"sim_only", nullptr},  {"sim_finetuned", 2}, {"real_only", "all"}, {"sim_finetuned", "all"}};
+  // Expected rows: every baseline of r2s2 eval, the oracle_gated reference, sim-only, then per budget the
+  // fine-tuned model (and at "all" first the real-only model; real_only_per_budget is off by default).
+  std::vector<std::pair<std::string, nlohmann::json>> want;
+  for (const auto& b : detail::baseline_names()) want.push_back({b, nullptr});
+  want.push_back({"oracle_gated", nullptr});
+  const std::size_t models = want.size();
+  for (const auto& m : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"sim_only", nullptr}, {"sim_finetuned", 2}, {"real_only", "all"}, {"sim_finetuned", "all"}})
+    want.push_back(m);
   ASSERT_EQ(j["rows"].size(), want.size());
   for (std::size_t i = 0; i < want.size(); ++i) {
     const auto& row = j["rows"][i];
     EXPECT_EQ(row["model"], want[i].first) << i;
     EXPECT_EQ(row["budget"], want[i].second) << i;
     for (const char* where : {"real", "sim_val"})
-      for (const char* key : {"rd_l1", "rd_psnr_db", "bf_l1", "bf_psnr_db"})
-        EXPECT_TRUE(row[where][key].is_number()) << row["model"] << " " << where << "." << key;
+      for (const auto& f : method_metric_fields()) {
+        const auto& v = row[where][f.name];
+        const auto& ci = row[where][std::string(f.name) + "_ci95"];
+        EXPECT_TRUE(v.is_number() || v.is_null()) << row["model"] << " " << where << "." << f.name;
+        ASSERT_TRUE(ci.is_array() && ci.size() == 2) << row["model"] << " " << where << "." << f.name;
+        if (v.is_number() && ci[0].is_number()) {
+          EXPECT_LE(ci[0].get<double>(), v.get<double>() + 1e-12) << row["model"] << " " << f.name;
+          EXPECT_GE(ci[1].get<double>(), v.get<double>() - 1e-12) << row["model"] << " " << f.name;
+        }
+      }
+    // L1 and PSNR are defined on every frame; only the noise leak (-inf) or signal figures may be null.
+    for (const char* key : {"rd_l1", "bf_l1", "rd_l1_cell", "bf_l1_cell", "rd_psnr_db", "bf_psnr_db"})
+      EXPECT_TRUE(row["real"][key].is_number()) << row["model"] << " real." << key;
   }
-  EXPECT_EQ(j["rows"][5]["real_train_frames"], 2);  // sim_finetuned at budget 2
-  EXPECT_EQ(j["rows"][6]["real_train_frames"], 6);  // real_only at "all"
-  EXPECT_EQ(j["rows"][7]["real_train_frames"], 6);  // sim_finetuned at "all"
-  // Zero-fill leaves the predicted channels empty: relative L1 of exactly 1 on both domains.
+  EXPECT_EQ(j["rows"][models + 1]["real_train_frames"], 2);  // sim_finetuned at budget 2
+  EXPECT_EQ(j["rows"][models + 2]["real_train_frames"], 6);  // real_only at "all"
+  EXPECT_EQ(j["rows"][models + 3]["real_train_frames"], 6);  // sim_finetuned at "all"
+  // Zero-fill leaves the predicted channels empty: paper L1 of exactly 1 on both domains, and a silent leak.
   constexpr double kTol = 1e-9;
+  EXPECT_EQ(j["rows"][0]["model"], "zero_fill");
   EXPECT_NEAR(j["rows"][0]["real"]["rd_l1"].get<double>(), 1.0, kTol);
   EXPECT_NEAR(j["rows"][0]["sim_val"]["rd_l1"].get<double>(), 1.0, kTol);
+  EXPECT_TRUE(j["rows"][0]["real"]["noise_leak_db"].is_null());
+  EXPECT_EQ(j["bootstrap"]["resamples"], 2000);
   ASSERT_EQ(j["plots"].size(), 6u);
   for (const auto& p : j["plots"]) EXPECT_TRUE(file_exists(p.get<std::string>())) << p;
   EXPECT_TRUE(file_exists(o.out_dir + "/transfer.md"));

@@ -24,10 +24,52 @@ void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, 
   reconstruct_channels(cube, known, parse_reconstruction(method), o);
 }
 
+namespace {
+
+SeamMetrics to_seam(const ReconstructionMetrics& m) {
+  SeamMetrics s;
+  s.rd_l1 = m.rd_l1, s.rd_psnr_db = m.rd_psnr_db, s.bf_l1 = m.bf_l1, s.bf_psnr_db = m.bf_psnr_db;
+  s.rd_l1_cell = m.rd_l1_cell, s.bf_l1_cell = m.bf_l1_cell;
+  s.signal_rd_l1 = m.signal_rd_l1, s.signal_bf_l1 = m.signal_bf_l1, s.noise_leak_db = m.noise_leak_db;
+  return s;
+}
+
+ReconstructionMetrics from_seam(const SeamMetrics& s) {
+  ReconstructionMetrics m;
+  m.rd_l1 = s.rd_l1, m.rd_psnr_db = s.rd_psnr_db, m.bf_l1 = s.bf_l1, m.bf_psnr_db = s.bf_psnr_db;
+  m.rd_l1_cell = s.rd_l1_cell, m.bf_l1_cell = s.bf_l1_cell;
+  m.signal_rd_l1 = s.signal_rd_l1, m.signal_bf_l1 = s.signal_bf_l1, m.noise_leak_db = s.noise_leak_db;
+  return m;
+}
+
+MetricOptions metric_options(double signal_over_noise_db) {
+  MetricOptions o;
+  o.signal_over_noise_db = signal_over_noise_db;
+  return o;
+}
+
+}  // namespace
+
 SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& label, const std::vector<int>& evaluated,
-                          int beam_nfft) {
-  const ReconstructionMetrics m = reconstruction_metrics(pred, label, evaluated, beam_nfft);
-  return {m.rd_l1, m.rd_psnr_db, m.bf_l1, m.bf_psnr_db};
+                          int beam_nfft, double signal_over_noise_db) {
+  return to_seam(reconstruction_metrics(pred, label, evaluated, beam_nfft, metric_options(signal_over_noise_db)));
+}
+
+Array3<cfloat> oracle_gated_prediction(const Array3<cfloat>& label, const std::vector<int>& evaluated,
+                                       double signal_over_noise_db) {
+  return oracle_gated(label, evaluated, metric_options(signal_over_noise_db));
+}
+
+SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups, int resamples,
+                             std::uint64_t seed) {
+  std::vector<ReconstructionMetrics> m;
+  m.reserve(frames.size());
+  for (const auto& f : frames) m.push_back(from_seam(f));
+  BootstrapOptions o;
+  o.resamples = resamples;
+  o.seed = seed;
+  const MetricsSummary s = summarise_metrics(m, groups, o);
+  return {to_seam(s.mean), to_seam(s.ci_lo), to_seam(s.ci_hi), static_cast<int>(s.groups)};
 }
 
 void write_line_plot(const std::string& path, const std::vector<CurveSeries>& series, const std::string& title,

@@ -1,6 +1,8 @@
 #pragma once
 // The one seam between train and core's evaluation and imaging helpers (baselines.h, metrics.h, image.h,
 // beamform.h, bev.h): only core_seam.cpp includes them, so an API change there touches one file.
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -9,17 +11,31 @@
 
 namespace r2s2::train::detail {
 
+// One frame's (or a mean's) figures, as core's ReconstructionMetrics (metrics.h documents each). NaN: undefined.
 struct SeamMetrics {
   double rd_l1 = 0, rd_psnr_db = 0, bf_l1 = 0, bf_psnr_db = 0;
+  double rd_l1_cell = 0, bf_l1_cell = 0;
+  double signal_rd_l1 = std::numeric_limits<double>::quiet_NaN(), signal_bf_l1 = std::numeric_limits<double>::quiet_NaN();
+  double noise_leak_db = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Baseline names as metrics.json uses them: zero_fill, linear, cubic, burg.
 const std::vector<std::string>& baseline_names();
 // Fills the channels where known is false with the named core baseline (ULA cube, in place).
 void reconstruct_baseline(Array3<cfloat>& cube, const std::vector<bool>& known, const std::string& method, int threads);
-// Paper metrics of one frame (core's reconstruction_metrics).
+// Paper metrics of one frame (core's reconstruction_metrics); signal cells lie signal_over_noise_db above the noise.
 SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& label, const std::vector<int>& evaluated,
-                          int beam_nfft);
+                          int beam_nfft, double signal_over_noise_db);
+// The oracle_gated reference prediction (core's oracle_gated) with evaluated as the predicted channels.
+Array3<cfloat> oracle_gated_prediction(const Array3<cfloat>& label, const std::vector<int>& evaluated,
+                                       double signal_over_noise_db);
+// Means over frames and group-bootstrap 95 % intervals (core's summarise_metrics); groups[f] is frame f's group.
+struct SeamSummary {
+  SeamMetrics mean, lo, hi;
+  int groups = 0;
+};
+SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups, int resamples,
+                             std::uint64_t seed);
 
 struct CurveSeries {
   std::string name;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -95,6 +96,44 @@ void render_frame(const std::string& prefix, const RangeDopplerCube& input, cons
   write_power_map(prefix + "_rd_label.png", rd_label, rd);
 }
 
+const char* const kOracle = "oracle_gated";
+constexpr double kConfidence = 0.95;  // core's BootstrapOptions default, which summarise_frames uses
+
+// JSON has no infinities or NaN: non-finite figures are written as null.
+nlohmann::ordered_json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+// Fixed-point text; "-inf" / "inf" for infinities, "-" for NaN (undefined).
+std::string format_value(double v, int digits) {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return v < 0 ? "-inf" : "inf";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+MethodMetrics method_metrics(const std::string& name, const SeamSummary& s) {
+  MethodMetrics m;
+  m.name = name;
+  auto set = [&](double MethodMetrics::*value, Interval MethodMetrics::*ci, double SeamMetrics::*seam) {
+    m.*value = s.mean.*seam;
+    m.*ci = {s.lo.*seam, s.hi.*seam};
+  };
+  using M = MethodMetrics;
+  using S = SeamMetrics;
+  set(&M::rd_l1, &M::rd_l1_ci95, &S::rd_l1);
+  set(&M::bf_l1, &M::bf_l1_ci95, &S::bf_l1);
+  set(&M::rd_l1_cell, &M::rd_l1_cell_ci95, &S::rd_l1_cell);
+  set(&M::bf_l1_cell, &M::bf_l1_cell_ci95, &S::bf_l1_cell);
+  set(&M::signal_rd_l1, &M::signal_rd_l1_ci95, &S::signal_rd_l1);
+  set(&M::signal_bf_l1, &M::signal_bf_l1_ci95, &S::signal_bf_l1);
+  set(&M::noise_leak_db, &M::noise_leak_db_ci95, &S::noise_leak_db);
+  set(&M::rd_psnr_db, &M::rd_psnr_db_ci95, &S::rd_psnr_db);
+  set(&M::bf_psnr_db, &M::bf_psnr_db_ci95, &S::bf_psnr_db);
+  return m;
+}
+
 std::string six(int i) {
   char b[16];
   std::snprintf(b, sizeof b, "%06d", i);
@@ -129,9 +168,18 @@ EvalSummary evaluate(const EvalOptions& opt) {
   if (opt.image_frames > 0) make_directories(opt.out_dir + "/frames");
 
   std::vector<std::string> names = {"model"};
-  if (opt.baselines)
+  if (opt.baselines) {
     for (const auto& b : baseline_names()) names.push_back(b);
-  std::vector<SeamMetrics> sums(names.size());
+    names.push_back(kOracle);
+  }
+  if (opt.bootstrap_resamples < 1)
+    throw Error("eval: bootstrap_resamples must be >= 1, got " + std::to_string(opt.bootstrap_resamples));
+  // The bootstrap resamples scenes: each frame's manifest group (a frame without one is its own group).
+  std::map<int, std::string> group_of;
+  for (const auto& f : manifest.frames) group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
+  std::vector<std::string> groups;
+  for (int f : frames) groups.push_back(group_of[f]);
+  std::vector<std::vector<SeamMetrics>> per_frame(names.size());
   double model_ms = 0;
   int rendered = 0;
   const int batch = std::max(1, opt.batch_size);
@@ -153,19 +201,16 @@ EvalSummary evaluate(const EvalOptions& opt) {
     model_ms += ms_since(t0);
     for (std::size_t i = 0; i < n; ++i) {
       const std::vector<int> evaluated = part.labels_for(known[i]);
-      std::vector<SeamMetrics> m(names.size());
-      m[0] = frame_metrics(preds[i], labels[i], evaluated, opt.beam_nfft);
+      per_frame[0].push_back(frame_metrics(preds[i], labels[i], evaluated, opt.beam_nfft, opt.signal_over_noise_db));
       for (std::size_t k = 1; k < names.size(); ++k) {
         RangeDopplerCube cube = labels[i];
-        reconstruct_baseline(cube, known[i], names[k], opt.threads);
+        if (names[k] == kOracle) {
+          cube = oracle_gated_prediction(labels[i], evaluated, opt.signal_over_noise_db);
+        } else {
+          reconstruct_baseline(cube, known[i], names[k], opt.threads);
+        }
         restrict_to_array(cube, part);
-        m[k] = frame_metrics(cube, labels[i], evaluated, opt.beam_nfft);
-      }
-      for (std::size_t k = 0; k < names.size(); ++k) {
-        sums[k].rd_l1 += m[k].rd_l1;
-        sums[k].rd_psnr_db += m[k].rd_psnr_db;
-        sums[k].bf_l1 += m[k].bf_l1;
-        sums[k].bf_psnr_db += m[k].bf_psnr_db;
+        per_frame[k].push_back(frame_metrics(cube, labels[i], evaluated, opt.beam_nfft, opt.signal_over_noise_db));
       }
       if (rendered < opt.image_frames) {
         RangeDopplerCube input = labels[i];
@@ -184,32 +229,87 @@ EvalSummary evaluate(const EvalOptions& opt) {
   s.split = opt.split;
   s.frames = static_cast<int>(frames.size());
   s.model_ms_per_frame = model_ms / static_cast<double>(frames.size());
-  const double nf = static_cast<double>(frames.size());
-  for (std::size_t k = 0; k < names.size(); ++k)
-    s.methods.push_back({names[k], sums[k].rd_l1 / nf, sums[k].rd_psnr_db / nf, sums[k].bf_l1 / nf, sums[k].bf_psnr_db / nf});
+  s.signal_over_noise_db = opt.signal_over_noise_db;
+  s.bootstrap_resamples = opt.bootstrap_resamples;
+  s.bootstrap_seed = opt.bootstrap_seed;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const SeamSummary sum = summarise_frames(per_frame[k], groups, opt.bootstrap_resamples, opt.bootstrap_seed);
+    s.groups = sum.groups;
+    s.methods.push_back(method_metrics(names[k], sum));
+  }
   write_text_atomic(opt.out_dir + "/metrics.json", metrics_json(s));
   write_text_atomic(opt.out_dir + "/metrics.md", metrics_markdown(s));
   return s;
 }
 
+const std::vector<MethodMetricField>& method_metric_fields() {
+  using M = MethodMetrics;
+  static const std::vector<MethodMetricField> fields = {
+      {"rd_l1", "RD L1", 4, &M::rd_l1, &M::rd_l1_ci95},
+      {"bf_l1", "BF L1", 4, &M::bf_l1, &M::bf_l1_ci95},
+      {"rd_l1_cell", "RD L1 cell", 4, &M::rd_l1_cell, &M::rd_l1_cell_ci95},
+      {"bf_l1_cell", "BF L1 cell", 4, &M::bf_l1_cell, &M::bf_l1_cell_ci95},
+      {"signal_rd_l1", "signal RD L1", 4, &M::signal_rd_l1, &M::signal_rd_l1_ci95},
+      {"signal_bf_l1", "signal BF L1", 4, &M::signal_bf_l1, &M::signal_bf_l1_ci95},
+      {"noise_leak_db", "noise leak (dB)", 2, &M::noise_leak_db, &M::noise_leak_db_ci95},
+      {"rd_psnr_db", "RD PSNR (dB)", 2, &M::rd_psnr_db, &M::rd_psnr_db_ci95},
+      {"bf_psnr_db", "BF PSNR (dB)", 2, &M::bf_psnr_db, &M::bf_psnr_db_ci95},
+  };
+  return fields;
+}
+
+std::string metric_cell(const MethodMetrics& m, const MethodMetricField& f) {
+  const double v = m.*(f.value);
+  const Interval& ci = m.*(f.ci95);
+  std::string cell = format_value(v, f.digits);
+  // Nothing more to say when undefined, when the interval is (a single group), or when it is one infinity.
+  if (std::isnan(v) || std::isnan(ci.lo) || std::isnan(ci.hi) || (std::isinf(v) && ci.lo == v && ci.hi == v)) return cell;
+  return cell + " [" + format_value(ci.lo, f.digits) + ", " + format_value(ci.hi, f.digits) + "]";
+}
+
 std::string metrics_json(const EvalSummary& s) {
   nlohmann::ordered_json methods = nlohmann::ordered_json::object();
-  for (const auto& m : s.methods)
-    methods[m.name] = {{"rd_l1", m.rd_l1}, {"rd_psnr_db", m.rd_psnr_db}, {"bf_l1", m.bf_l1}, {"bf_psnr_db", m.bf_psnr_db}};
-  nlohmann::ordered_json j = {{"task", s.task}, {"frames", s.frames}, {"methods", methods}};
+  for (const auto& m : s.methods) {
+    nlohmann::ordered_json o = nlohmann::ordered_json::object();
+    for (const auto& f : method_metric_fields()) {
+      o[f.name] = json_number(m.*(f.value));
+      const Interval& ci = m.*(f.ci95);
+      o[std::string(f.name) + "_ci95"] = {json_number(ci.lo), json_number(ci.hi)};
+    }
+    methods[m.name] = o;
+  }
+  nlohmann::ordered_json j = {{"task", s.task},
+                              {"split", s.split},
+                              {"frames", s.frames},
+                              {"groups", s.groups},
+                              {"signal_over_noise_db", s.signal_over_noise_db},
+                              {"bootstrap",
+                               {{"resamples", s.bootstrap_resamples},
+                                {"seed", s.bootstrap_seed},
+                                {"confidence", kConfidence},
+                                {"unit", "group"}}},
+                              {"methods", methods}};
   return j.dump(2) + "\n";
 }
 
 std::string metrics_markdown(const EvalSummary& s) {
   std::ostringstream o;
-  char buf[256];
-  o << "Task `" << s.task << "`, split `" << s.split << "`, " << s.frames << " frames. L1: paper eq. 3 (lower is "
-    << "better); PSNR in dB (higher is better). Model reconstruction " << s.model_ms_per_frame << " ms/frame.\n\n";
-  o << "| method | RD L1 | RD PSNR (dB) | BF L1 | BF PSNR (dB) |\n|---|---|---|---|---|\n";
+  o << "Task `" << s.task << "`, split `" << s.split << "`, " << s.frames << " frames in " << s.groups
+    << " groups. L1: paper eq. 3 as a ratio of norms (paper reading) and per cell (cell reading), lower is better; "
+    << "signal L1 over cells more than " << format_value(s.signal_over_noise_db, 0) << " dB above the frame's noise; "
+    << "noise leak: mean predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB, higher is "
+    << "better. [lo, hi]: 95 % bootstrap interval over groups (" << s.bootstrap_resamples << " resamples, seed "
+    << s.bootstrap_seed << (s.groups < 2 ? "; none here: a single group" : "") << "). `oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a method. "
+    << "Model reconstruction " << format_value(s.model_ms_per_frame, 2) << " ms/frame.\n\n";
+  o << "| method |";
+  for (const auto& f : method_metric_fields()) o << " " << f.heading << " |";
+  o << "\n|---|";
+  for (std::size_t k = 0; k < method_metric_fields().size(); ++k) o << "---|";
+  o << "\n";
   for (const auto& m : s.methods) {
-    std::snprintf(buf, sizeof buf, "| %s | %.4f | %.3f | %.4f | %.3f |\n", m.name.c_str(), m.rd_l1, m.rd_psnr_db,
-                  m.bf_l1, m.bf_psnr_db);
-    o << buf;
+    o << "| " << m.name << " |";
+    for (const auto& f : method_metric_fields()) o << " " << metric_cell(m, f) << " |";
+    o << "\n";
   }
   return o.str();
 }

@@ -30,7 +30,10 @@ std::string budget_label(int budget) { return budget == 0 ? "all" : std::to_stri
 MethodMetrics nan_metrics(const std::string& name) {
   MethodMetrics m;
   m.name = name;
-  m.rd_l1 = m.rd_psnr_db = m.bf_l1 = m.bf_psnr_db = kNaN;
+  for (const auto& f : method_metric_fields()) {
+    m.*(f.value) = kNaN;
+    m.*(f.ci95) = {kNaN, kNaN};
+  }
   return m;
 }
 
@@ -234,9 +237,15 @@ std::vector<std::string> write_diagnostics(const TransferOptions& o, const std::
   return paths;
 }
 
-nlohmann::json metrics_object(const MethodMetrics& m) {
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  return {{"rd_l1", num(m.rd_l1)}, {"rd_psnr_db", num(m.rd_psnr_db)}, {"bf_l1", num(m.bf_l1)}, {"bf_psnr_db", num(m.bf_psnr_db)}};
+// The figures of r2s2 eval's metrics.json for one row; non-finite values (undefined, -inf noise leak) as null.
+nlohmann::ordered_json metrics_object(const MethodMetrics& m) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); };
+  nlohmann::ordered_json o = nlohmann::ordered_json::object();
+  for (const auto& f : method_metric_fields()) {
+    o[f.name] = num(m.*(f.value));
+    o[std::string(f.name) + "_ci95"] = {num((m.*(f.ci95)).lo), num((m.*(f.ci95)).hi)};
+  }
+  return o;
 }
 
 }  // namespace
@@ -337,10 +346,12 @@ TransferSummary run_transfer(const TransferOptions& o) {
     const EvalSummary real = run_eval(ckpt, o.real_test_dir, "all", run_name + "_real", false);
     row.real = find_method(real, "model");
     s.real_test_frames = real.frames;
+    s.real_test_groups = real.groups;
     if (sim_has_val) {
       const EvalSummary simv = run_eval(ckpt, o.sim_dir, "val", run_name + "_sim", false);
       row.sim_val = find_method(simv, "model");
       s.sim_val_frames = simv.frames;
+      s.sim_val_groups = simv.groups;
     } else {
       row.sim_val = nan_metrics("model");
     }
@@ -352,13 +363,16 @@ TransferSummary run_transfer(const TransferOptions& o) {
   const TrainSummary sim_run = run_training("sim_only", o.sim_dir, base, "");
   {
     const EvalSummary real = run_eval(sim_run.best_path, o.real_test_dir, "all", "baselines_real", true);
+    s.bootstrap_resamples = real.bootstrap_resamples;
+    s.bootstrap_seed = real.bootstrap_seed;
     EvalSummary simv;
     if (sim_has_val) simv = run_eval(sim_run.best_path, o.sim_dir, "val", "baselines_sim", true);
-    for (const char* name : {"zero_fill", "linear", "cubic", "burg"}) {
+    for (const auto& m : real.methods) {  // every baseline of r2s2 eval, and the oracle_gated reference
+      if (m.name == "model") continue;
       TransferRow row;
-      row.model = name;
-      row.real = find_method(real, name);
-      row.sim_val = sim_has_val ? find_method(simv, name) : nan_metrics(name);
+      row.model = m.name;
+      row.real = m;
+      row.sim_val = sim_has_val ? find_method(simv, m.name) : nan_metrics(m.name);
       s.rows.push_back(row);
     }
   }
@@ -391,15 +405,20 @@ TransferSummary run_transfer(const TransferOptions& o) {
 }
 
 std::string transfer_json(const TransferSummary& s) {
-  nlohmann::json j;
+  nlohmann::ordered_json j;
   j["task"] = s.task;
   j["real_test_frames"] = s.real_test_frames;
   j["sim_val_frames"] = s.sim_val_frames;
-  nlohmann::json rows = nlohmann::json::array();
+  j["real_test_groups"] = s.real_test_groups;
+  j["sim_val_groups"] = s.sim_val_groups;
+  j["bootstrap"] = {{"resamples", s.bootstrap_resamples}, {"seed", s.bootstrap_seed}, {"confidence", 0.95}, {"unit", "group"}};
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (const auto& r : s.rows) {
-    nlohmann::json row;
+    nlohmann::ordered_json row;
     row["model"] = r.model;
-    row["budget"] = r.budget < 0 ? nlohmann::json(nullptr) : r.budget == 0 ? nlohmann::json("all") : nlohmann::json(r.budget);
+    row["budget"] = r.budget < 0   ? nlohmann::ordered_json(nullptr)
+                    : r.budget == 0 ? nlohmann::ordered_json("all")
+                                    : nlohmann::ordered_json(r.budget);
     row["real_train_frames"] = r.real_train_frames;
     row["real"] = metrics_object(r.real);
     row["sim_val"] = metrics_object(r.sim_val);
@@ -412,23 +431,26 @@ std::string transfer_json(const TransferSummary& s) {
 
 std::string transfer_markdown(const TransferSummary& s) {
   std::ostringstream o;
-  auto f = [](double v, int digits) {
-    if (!std::isfinite(v)) return std::string("-");
-    std::ostringstream x;
-    x.setf(std::ios::fixed);
-    x.precision(digits);
-    x << v;
-    return x.str();
-  };
-  o << "Task `" << s.task << "`: " << s.real_test_frames << " held-out real frames, " << s.sim_val_frames
-    << " sim validation frames. L1 relative (lower is better), PSNR in dB (higher is better).\n\n";
-  o << "| model | budget | real frames | real rd L1 | real rd PSNR | real bf L1 | real bf PSNR | sim rd L1 | sim rd PSNR | sim bf L1 | sim bf PSNR |\n";
-  o << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& r : s.rows) {
-    o << "| " << r.model << " | " << (r.budget < 0 ? "-" : budget_label(r.budget)) << " | " << r.real_train_frames << " | "
-      << f(r.real.rd_l1, 3) << " | " << f(r.real.rd_psnr_db, 2) << " | " << f(r.real.bf_l1, 3) << " | "
-      << f(r.real.bf_psnr_db, 2) << " | " << f(r.sim_val.rd_l1, 3) << " | " << f(r.sim_val.rd_psnr_db, 2) << " | "
-      << f(r.sim_val.bf_l1, 3) << " | " << f(r.sim_val.bf_psnr_db, 2) << " |\n";
+  o << "Task `" << s.task << "`: " << s.real_test_frames << " held-out real frames (" << s.real_test_groups
+    << (s.real_test_groups == 1 ? " group" : " groups") << "), " << s.sim_val_frames << " sim validation frames ("
+    << s.sim_val_groups << (s.sim_val_groups == 1 ? " group" : " groups") << "). L1 (lower is better): paper eq. 3 as a ratio of norms (RD per channel, BF global), "
+    << "the per-cell reading, and the ratio over signal cells only (label > noise + 10 dB); noise leak: mean "
+    << "predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB (higher is better). "
+    << "[lo, hi]: 95 % bootstrap interval over frame groups (" << s.bootstrap_resamples << " resamples, seed "
+    << s.bootstrap_seed << "); none with a single group (one recording has no between-scene spread). "
+    << "`oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a competitor.\n";
+  const auto& fields = method_metric_fields();
+  for (const bool real : {true, false}) {
+    o << "\n#### " << (real ? "Real test frames" : "Sim validation frames") << "\n\n| model | budget | real frames |";
+    for (const auto& f : fields) o << " " << f.heading << " |";
+    o << "\n|---|---|---|";
+    for (std::size_t k = 0; k < fields.size(); ++k) o << "---|";
+    o << "\n";
+    for (const auto& r : s.rows) {
+      o << "| " << r.model << " | " << (r.budget < 0 ? "-" : budget_label(r.budget)) << " | " << r.real_train_frames << " |";
+      for (const auto& f : fields) o << " " << metric_cell(real ? r.real : r.sim_val, f) << " |";
+      o << "\n";
+    }
   }
   return o.str();
 }

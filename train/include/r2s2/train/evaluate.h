@@ -1,18 +1,47 @@
 #pragma once
 // Evaluation of a trained model against core's baselines (`r2s2 eval`) and inference on ADC frames
 // (`r2s2 infer`). Both are thin over Reconstructor.
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace r2s2::train {
 
-struct MethodMetrics {
-  std::string name;       // "model", "zero_fill", "linear", "cubic", "burg"
-  double rd_l1 = 0;       // paper eq. 3 in range-Doppler space, mean over label channels and frames
-  double rd_psnr_db = 0;
-  double bf_l1 = 0;       // eq. 3 in beamformer space (global per frame), mean over frames
-  double bf_psnr_db = 0;
+// A 95 % bootstrap confidence interval over groups (scenes) of frames; NaN where the figure is undefined.
+struct Interval {
+  double lo = std::numeric_limits<double>::quiet_NaN();
+  double hi = std::numeric_limits<double>::quiet_NaN();
 };
+
+// Means over frames of core's per-frame figures (r2s2/core/metrics.h defines each; docs/training.md,
+// "Metrics"). NaN: undefined in every frame (e.g. no signal cell). noise_leak_db is -inf for exact zeros.
+struct MethodMetrics {
+  std::string name;          // "model", the baselines ("zero_fill", ...), "oracle_gated" (reference, not a method)
+  double rd_l1 = 0;          // eq. 3, paper reading, range-Doppler: per label channel sum|p-l| / sum|l|, mean
+  double bf_l1 = 0;          // eq. 3, paper reading, beamformer: sum|P-L| / sum|L| over the frame's cube
+  double rd_l1_cell = 0;     // eq. 3, cell reading: mean over cells of |p-l| / |l|, per channel, mean
+  double bf_l1_cell = 0;     // eq. 3, cell reading over the beamformer cube
+  double signal_rd_l1 = 0;   // paper reading over signal cells only (label > noise + signal_over_noise_db)
+  double signal_bf_l1 = 0;   // likewise in beamformer space
+  double noise_leak_db = 0;  // mean |p|^2 / sigma^2 over noise-only cells of the label channels (dB)
+  double rd_psnr_db = 0;     // range-Doppler PSNR (dB), per label channel, mean
+  double bf_psnr_db = 0;     // beamformer PSNR (dB), global
+  Interval rd_l1_ci95, bf_l1_ci95, rd_l1_cell_ci95, bf_l1_cell_ci95, signal_rd_l1_ci95, signal_bf_l1_ci95,
+      noise_leak_db_ci95, rd_psnr_db_ci95, bf_psnr_db_ci95;  // the interval of each figure
+};
+
+// The figures of MethodMetrics by metrics.json name, in report order, with their intervals.
+struct MethodMetricField {
+  const char* name;                  // "rd_l1", ...; the interval's key is name + "_ci95"
+  const char* heading;               // table heading, e.g. "RD L1"
+  int digits;                        // decimals in tables
+  double MethodMetrics::*value;
+  Interval MethodMetrics::*ci95;
+};
+const std::vector<MethodMetricField>& method_metric_fields();
+// Table cell of one figure: "0.9120 [0.8803, 0.9514]"; "-inf" for a -inf noise leak, "-" where undefined.
+std::string metric_cell(const MethodMetrics& metrics, const MethodMetricField& field);
 
 struct EvalOptions {
   std::string model_path;      // checkpoint (RUN/best.pt)
@@ -25,7 +54,10 @@ struct EvalOptions {
   int fixed_missing = 0;       // missing task: zero exactly this many channels (0 = 1..max_missing at random)
   int batch_size = 8;          // frames per forward pass
   int threads = 0;             // LibTorch and baseline threads; 0 = all cores
-  bool baselines = true;       // also evaluate zero_fill, linear, cubic, burg
+  bool baselines = true;       // also evaluate the baselines and the oracle_gated reference
+  double signal_over_noise_db = 10.0;  // signal cells: label power this many dB above the frame's noise; default 10
+  int bootstrap_resamples = 2000;      // resamples of the confidence intervals (groups: manifest frame groups); >= 1
+  std::uint64_t bootstrap_seed = 1;    // seed of the bootstrap draws, recorded in metrics.json; default 1
   bool quiet = false;
 };
 
@@ -33,13 +65,20 @@ struct EvalSummary {
   std::string task;
   std::string split;
   int frames = 0;
-  std::vector<MethodMetrics> methods;  // model first, then the baselines
+  int groups = 0;                      // distinct frame groups (scenes) among the frames: the bootstrap's unit
+  std::vector<MethodMetrics> methods;  // model first, then the baselines, then oracle_gated
   double model_ms_per_frame = 0;       // reconstruction time per frame (normalise, forward, assemble)
+  double signal_over_noise_db = 10.0;  // as in EvalOptions
+  int bootstrap_resamples = 0;         // as in EvalOptions
+  std::uint64_t bootstrap_seed = 0;    // as in EvalOptions
 };
 
 // Runs the evaluation and writes out_dir/metrics.json, out_dir/metrics.md and frame images.
 EvalSummary evaluate(const EvalOptions& options);
-// {"task": ..., "frames": N, "methods": {"model": {"rd_l1": x, "rd_psnr_db": x, "bf_l1": x, "bf_psnr_db": x}, ...}}
+// {"task": ..., "split": ..., "frames": N, "groups": G, "signal_over_noise_db": 10,
+//  "bootstrap": {"resamples": 2000, "seed": 1, "confidence": 0.95, "unit": "group"},
+//  "methods": {"model": {"rd_l1": x, "rd_l1_ci95": [lo, hi], ...}, ...}}; non-finite values (a -inf noise leak,
+//  an undefined figure) are written as null.
 std::string metrics_json(const EvalSummary& summary);
 std::string metrics_markdown(const EvalSummary& summary);
 

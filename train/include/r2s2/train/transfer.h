@@ -6,6 +6,7 @@
 //
 // OUT/ holds transfer.json, transfer.md, runs/<model>[_<budget>]/ (training runs), eval/<row>_{real,sim}/
 // (r2s2 eval outputs) and diagnostics/*.png.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,7 +33,7 @@ struct TransferOptions {
 };
 
 struct TransferRow {
-  std::string model;           // zero_fill, linear, cubic, burg, sim_only, real_only, sim_finetuned
+  std::string model;           // the baselines of r2s2 eval, oracle_gated (reference), sim_only, real_only, sim_finetuned
   int budget = -1;             // real training frames requested (0 = all); -1 = not trained on real frames
   int real_train_frames = 0;   // real frames actually trained on
   MethodMetrics real;          // on the real test frames
@@ -42,6 +43,9 @@ struct TransferRow {
 struct TransferSummary {
   std::string task;
   int real_test_frames = 0, sim_val_frames = 0;
+  int real_test_groups = 0, sim_val_groups = 0;  // frame groups (bootstrap units); a recording is one group
+  int bootstrap_resamples = 0;       // of every row's confidence intervals (r2s2 eval's defaults)
+  std::uint64_t bootstrap_seed = 0;
   std::vector<TransferRow> rows;
   std::vector<std::string> plots;  // PNG paths written
 };
@@ -49,7 +53,8 @@ struct TransferSummary {
 // Throws r2s2::Error when a dataset is missing, radars' ULA sizes differ, or the task is not superres/sparse.
 TransferSummary run_transfer(const TransferOptions& options);
 // {"task":..., "real_test_frames":..., "sim_val_frames":..., "rows": [{"model", "budget" ("all", N or null),
-//  "real_train_frames", "real": {rd_l1, rd_psnr_db, bf_l1, bf_psnr_db}, "sim_val": {...}}], "plots": [...]}
+//  "real_train_frames", "real": {every figure of r2s2 eval's metrics.json and its "_ci95"}, "sim_val": {...}}],
+//  "bootstrap": {...}, "plots": [...]}
 std::string transfer_json(const TransferSummary& summary);
 std::string transfer_markdown(const TransferSummary& summary);
 
