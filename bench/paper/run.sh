@@ -78,7 +78,8 @@ while read -r name task loss; do
   touch "$OUT/runs/$name/done"
 done <<< "$RUNS"
 
-# 4. Evaluate on the validation split against zero-fill, linear, cubic and Burg.
+# 4. Evaluate on the validation split against the baselines and the oracle_gated reference (every figure with its
+#    95 % bootstrap interval over scenes; docs/training.md, "Metrics").
 for name in superres superres_rd sparse sparse_rd; do
   run "$R2S2" eval --model "$OUT/runs/$name/best.pt" --data "$DATA" --split val --out "$OUT/eval/$name" \
       --images 1 --threads "$THREADS"

@@ -8,9 +8,14 @@ import os
 import sys
 
 out_dir, max_missing = sys.argv[1], int(sys.argv[2])
-BASELINES = ["zero_fill", "linear", "cubic", "burg"]
-METRICS = [("rd_l1", "RD L1", "%.4f"), ("rd_psnr_db", "RD PSNR (dB)", "%.2f"),
-           ("bf_l1", "BF L1", "%.4f"), ("bf_psnr_db", "BF PSNR (dB)", "%.2f")]
+# Every figure of r2s2 eval's metrics.json (docs/training.md, "Metrics"), in its order. rd_l1 / bf_l1 are the
+# paper reading of eq. 3 (ratio of norms), the one the paper's tables compare with.
+METRICS = [("rd_l1", "RD L1", "%.4f"), ("bf_l1", "BF L1", "%.4f"),
+           ("rd_l1_cell", "RD L1 cell", "%.4f"), ("bf_l1_cell", "BF L1 cell", "%.4f"),
+           ("signal_rd_l1", "signal RD L1", "%.4f"), ("signal_bf_l1", "signal BF L1", "%.4f"),
+           ("noise_leak_db", "noise leak (dB)", "%.2f"),
+           ("rd_psnr_db", "RD PSNR (dB)", "%.2f"), ("bf_psnr_db", "BF PSNR (dB)", "%.2f")]
+REFERENCE = "oracle_gated"  # headroom row (label on signal cells, zero elsewhere), not a competitor
 
 
 def load(name):
@@ -18,26 +23,60 @@ def load(name):
         return json.load(f)
 
 
+def baselines(methods):
+    """Every baseline r2s2 eval wrote (all methods but the model and the reference)."""
+    return [m for m in methods if m not in ("model", REFERENCE)]
+
+
+def number(key, v):
+    # JSON has no infinities: r2s2 eval writes a -inf noise leak (exact zeros on every noise cell) as null.
+    if v is None:
+        return "-inf" if key.startswith("noise_leak") else "-"
+    return None
+
+
+def value(key, fmt, v):
+    text = number(key, v)
+    return text if text is not None else fmt % v
+
+
+def cell(key, fmt, m):
+    """'mean [lo, hi]' with the 95 % bootstrap interval over scenes; the mean alone when there is none."""
+    v, ci = m.get(key), m.get(key + "_ci95") or [None, None]
+    text = value(key, fmt, v)
+    if v is None or ci[0] is None or ci[1] is None:
+        return text
+    return "%s [%s, %s]" % (text, fmt % ci[0], fmt % ci[1])
+
+
 def verdict(methods):
-    """Does the model beat every baseline in beamformer L1 (lower) and PSNR (higher)?"""
-    m = methods["model"]
-    best_l1 = min(BASELINES, key=lambda b: methods[b]["bf_l1"])
-    best_psnr = max(BASELINES, key=lambda b: methods[b]["bf_psnr_db"])
-    l1_ok = m["bf_l1"] < methods[best_l1]["bf_l1"]
-    psnr_ok = m["bf_psnr_db"] > methods[best_psnr]["bf_psnr_db"]
-    return ("BF L1: %s (best baseline %s %.4f); BF PSNR: %s (best baseline %s %.2f dB)" %
-            ("beats all" if l1_ok else "does NOT beat all", best_l1, methods[best_l1]["bf_l1"],
-             "beats all" if psnr_ok else "does NOT beat all", best_psnr, methods[best_psnr]["bf_psnr_db"]))
+    """Does the model beat every baseline in beamformer L1 (paper and signal reading, lower) and PSNR (higher)?"""
+    m, base = methods["model"], baselines(methods)
+    parts = []
+    for key, head, better in [("bf_l1", "BF L1", min), ("signal_bf_l1", "signal BF L1", min),
+                              ("bf_psnr_db", "BF PSNR", max)]:
+        vals = {b: methods[b][key] for b in base if methods[b].get(key) is not None}
+        if m.get(key) is None or not vals:
+            parts.append("%s: undefined" % head)
+            continue
+        best = better(vals, key=vals.get)
+        ok = m[key] < vals[best] if better is min else m[key] > vals[best]
+        parts.append("%s: %s (best baseline %s %.4g)" % (head, "beats all" if ok else "does NOT beat all", best, vals[best]))
+    return "; ".join(parts)
 
 
 def method_table(name, title):
     j = load(name)
-    lines = ["#### %s (`%s`, %d validation frames)" % (title, j["task"], j["frames"]), "",
+    lines = ["#### %s (`%s`, %d validation frames in %d scenes)" % (title, j["task"], j["frames"], j.get("groups", 0)), "",
              "| method | " + " | ".join(h for _, h, _ in METRICS) + " |",
              "|---" * (len(METRICS) + 1) + "|"]
     for meth, v in j["methods"].items():
-        lines.append("| %s | " % meth + " | ".join(fmt % v[k] for k, _, fmt in METRICS) + " |")
-    lines += ["", "Model vs baselines: " + verdict(j["methods"]), ""]
+        label = "%s (reference)" % meth if meth == REFERENCE else meth
+        lines.append("| %s | " % label + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
+    boot = j.get("bootstrap", {})
+    lines += ["", "[lo, hi]: 95 %% bootstrap interval over scenes (%s resamples, seed %s)." %
+              (boot.get("resamples", "?"), boot.get("seed", "?")),
+              "", "Model vs baselines: " + verdict(j["methods"]), ""]
     return lines
 
 
@@ -65,24 +104,25 @@ out += method_table("missing", "Random missing, 1..%d channels per frame" % max_
 
 out += ["### Random missing: metrics against the number missing (validation split)", ""]
 for key, head, fmt in METRICS:
-    out += ["#### %s" % head, "", "| missing | model | " + " | ".join(BASELINES) + " |",
-            "|---" * (len(BASELINES) + 2) + "|"]
+    first = load("missing_k1")["methods"]
+    cols = ["model"] + baselines(first) + ([REFERENCE] if REFERENCE in first else [])
+    out += ["#### %s" % head, "", "| missing | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
     for k in range(1, max_missing + 1):
         v = load("missing_k%d" % k)["methods"]
-        out.append("| %d | " % k + " | ".join(fmt % v[m][key] for m in ["model"] + BASELINES) + " |")
+        out.append("| %d | " % k + " | ".join(cell(key, fmt, v[m]) for m in cols) + " |")
     out.append("")
 wins = []
 for k in range(1, max_missing + 1):
     v = load("missing_k%d" % k)["methods"]
-    ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"] for b in BASELINES)
+    ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"] for b in baselines(v))
     wins.append("%d: %s" % (k, "yes" if ok else "no"))
-out += ["Model beats every baseline in both BF L1 and BF PSNR, per number missing: " + ", ".join(wins), ""]
+out += ["Model beats every baseline in both BF L1 (paper reading) and BF PSNR, per number missing: " + ", ".join(wins), ""]
 
 out += ["### Loss ablation (Table 1 rows, validation split)", "",
         "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]
 for task in ["superres", "sparse"]:
     for run, loss in [(task + "_rd", "L_rd only"), (task, "L_rd + L_bf")]:
         v = load(run)["methods"]["model"]
-        out.append("| %s | %s | " % (task, loss) + " | ".join(fmt % v[k] for k, _, fmt in METRICS) + " |")
+        out.append("| %s | %s | " % (task, loss) + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
 out.append("")
 print("\n".join(out))
