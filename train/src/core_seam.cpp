@@ -68,6 +68,7 @@ SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::
   BootstrapOptions o;
   o.resamples = resamples;
   o.seed = seed;
+  o.confidence = kIntervalConfidence;
   const MetricsSummary s = summarise_metrics(m, groups, o);
   return {to_seam(s.mean), to_seam(s.ci_lo), to_seam(s.ci_hi), static_cast<int>(s.groups)};
 }

@@ -29,7 +29,8 @@ SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& labe
 // The oracle_gated reference prediction (core's oracle_gated) with evaluated as the predicted channels.
 Array3<cfloat> oracle_gated_prediction(const Array3<cfloat>& label, const std::vector<int>& evaluated,
                                        double signal_over_noise_db);
-// Means over frames and group-bootstrap 95 % intervals (core's summarise_metrics); groups[f] is frame f's group.
+constexpr double kIntervalConfidence = 0.95;  // the level of every *_ci95
+// Means over frames and group-bootstrap kIntervalConfidence intervals (core's summarise_metrics); groups[f] is frame f's group.
 struct SeamSummary {
   SeamMetrics mean, lo, hi;
   int groups = 0;

@@ -97,7 +97,6 @@ void render_frame(const std::string& prefix, const RangeDopplerCube& input, cons
 }
 
 const char* const kOracle = "oracle_gated";
-constexpr double kConfidence = 0.95;  // core's BootstrapOptions default, which summarise_frames uses
 
 // JSON has no infinities or NaN: non-finite figures are written as null.
 nlohmann::ordered_json json_number(double v) {
@@ -144,6 +143,11 @@ std::string six(int i) {
 
 EvalSummary evaluate(const EvalOptions& opt) {
   if (opt.out_dir.empty()) throw Error("eval: no output directory (--out)");
+  if (opt.bootstrap_resamples < 1)
+    throw Error("eval: bootstrap_resamples (--bootstrap-resamples) must be >= 1, got " +
+                std::to_string(opt.bootstrap_resamples));
+  if (!std::isfinite(opt.signal_over_noise_db))
+    throw Error("eval: signal_over_noise_db (--signal-db) must be finite, got " + std::to_string(opt.signal_over_noise_db));
   Reconstructor model(opt.model_path, opt.threads);
   const CheckpointInfo& info = model.info();
   const Partition& part = model.partition();
@@ -172,8 +176,6 @@ EvalSummary evaluate(const EvalOptions& opt) {
     for (const auto& b : baseline_names()) names.push_back(b);
     names.push_back(kOracle);
   }
-  if (opt.bootstrap_resamples < 1)
-    throw Error("eval: bootstrap_resamples must be >= 1, got " + std::to_string(opt.bootstrap_resamples));
   // The bootstrap resamples scenes: each frame's manifest group (a frame without one is its own group).
   std::map<int, std::string> group_of;
   for (const auto& f : manifest.frames) group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
@@ -262,7 +264,7 @@ std::string metric_cell(const MethodMetrics& m, const MethodMetricField& f) {
   const double v = m.*(f.value);
   const Interval& ci = m.*(f.ci95);
   std::string cell = format_value(v, f.digits);
-  // Nothing more to say when undefined, when the interval is (a single group), or when it is one infinity.
+  // The mean alone when it is undefined, when it has no interval (a single group), or when all is one infinity.
   if (std::isnan(v) || std::isnan(ci.lo) || std::isnan(ci.hi) || (std::isinf(v) && ci.lo == v && ci.hi == v)) return cell;
   return cell + " [" + format_value(ci.lo, f.digits) + ", " + format_value(ci.hi, f.digits) + "]";
 }
@@ -286,7 +288,7 @@ std::string metrics_json(const EvalSummary& s) {
                               {"bootstrap",
                                {{"resamples", s.bootstrap_resamples},
                                 {"seed", s.bootstrap_seed},
-                                {"confidence", kConfidence},
+                                {"confidence", kIntervalConfidence},
                                 {"unit", "group"}}},
                               {"methods", methods}};
   return j.dump(2) + "\n";
@@ -296,7 +298,7 @@ std::string metrics_markdown(const EvalSummary& s) {
   std::ostringstream o;
   o << "Task `" << s.task << "`, split `" << s.split << "`, " << s.frames << " frames in " << s.groups
     << " groups. L1: paper eq. 3 as a ratio of norms (paper reading) and per cell (cell reading), lower is better; "
-    << "signal L1 over cells more than " << format_value(s.signal_over_noise_db, 0) << " dB above the frame's noise; "
+    << "signal L1 over cells more than " << s.signal_over_noise_db << " dB above the frame's noise; "
     << "noise leak: mean predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB, higher is "
     << "better. [lo, hi]: 95 % bootstrap interval over groups (" << s.bootstrap_resamples << " resamples, seed "
     << s.bootstrap_seed << (s.groups < 2 ? "; none here: a single group" : "") << "). `oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a method. "

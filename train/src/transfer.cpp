@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core_seam.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
@@ -411,7 +412,7 @@ std::string transfer_json(const TransferSummary& s) {
   j["sim_val_frames"] = s.sim_val_frames;
   j["real_test_groups"] = s.real_test_groups;
   j["sim_val_groups"] = s.sim_val_groups;
-  j["bootstrap"] = {{"resamples", s.bootstrap_resamples}, {"seed", s.bootstrap_seed}, {"confidence", 0.95}, {"unit", "group"}};
+  j["bootstrap"] = {{"resamples", s.bootstrap_resamples}, {"seed", s.bootstrap_seed}, {"confidence", detail::kIntervalConfidence}, {"unit", "group"}};
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (const auto& r : s.rows) {
     nlohmann::ordered_json row;
