@@ -152,7 +152,8 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   for (const auto& m : es.methods)
     rows.push_back({m.name, fmt(m.rd_l1, 3), fmt(m.rd_l1_cell, 3), fmt(m.signal_rd_l1, 3), fmt(m.rd_psnr_db, 2),
                     fmt(m.bf_l1, 3), fmt(m.signal_bf_l1, 3), fmt(m.bf_psnr_db, 2)});
-  report.table({"method", "RD L1", "RD L1 cell", "signal RD L1", "RD PSNR (dB)", "BF L1", "signal BF L1", "BF PSNR (dB)"},
+  report.table({"method", "RD L1", "RD L1 cell", "signal RD L1", "RD PSNR (dB)", "BF L1", "signal BF L1",
+                "BF PSNR (dB)"},
                rows,
                std::to_string(es.frames) + " frames; L1 is paper eq. 3 as a ratio of norms (cell: per-cell reading; "
                "signal: over cells 10 dB above the noise), lower is better; PSNR higher is better; oracle_gated is "

@@ -61,13 +61,15 @@ def verdict(methods):
             continue
         best = better(vals, key=vals.get)
         ok = m[key] < vals[best] if better is min else m[key] > vals[best]
-        parts.append("%s: %s (best baseline %s %.4g)" % (head, "beats all" if ok else "does NOT beat all", best, vals[best]))
+        parts.append("%s: %s (best baseline %s %.4g)" %
+                     (head, "beats all" if ok else "does NOT beat all", best, vals[best]))
     return "; ".join(parts)
 
 
 def method_table(name, title):
     j = load(name)
-    lines = ["#### %s (`%s`, %d validation frames in %d scenes)" % (title, j["task"], j["frames"], j.get("groups", 0)), "",
+    lines = ["#### %s (`%s`, %d validation frames in %d scenes)" %
+             (title, j["task"], j["frames"], j.get("groups", 0)), "",
              "| method | " + " | ".join(h for _, h, _ in METRICS) + " |",
              "|---" * (len(METRICS) + 1) + "|"]
     for meth, v in j["methods"].items():
@@ -114,9 +116,11 @@ for key, head, fmt in METRICS:
 wins = []
 for k in range(1, max_missing + 1):
     v = load("missing_k%d" % k)["methods"]
-    ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"] for b in baselines(v))
+    ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"]
+             for b in baselines(v))
     wins.append("%d: %s" % (k, "yes" if ok else "no"))
-out += ["Model beats every baseline in both BF L1 (paper reading) and BF PSNR, per number missing: " + ", ".join(wins), ""]
+out += ["Model beats every baseline in both BF L1 (paper reading) and BF PSNR, per number missing: " +
+        ", ".join(wins), ""]
 
 out += ["### Loss ablation (Table 1 rows, validation split)", "",
         "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]

@@ -48,7 +48,8 @@ std::vector<BootstrapInterval> bootstrap_mean(const std::vector<std::vector<doub
       const double v = series[s][f];
       if (std::isnan(v)) continue;
       if (!std::isfinite(v))
-        throw Error("bootstrap: series " + std::to_string(s) + " holds an infinite value at frame " + std::to_string(f));
+        throw Error("bootstrap: series " + std::to_string(s) + " holds an infinite value at frame " +
+                    std::to_string(f));
       sum[group_of[f] * S + s] += v;
       count[group_of[f] * S + s] += 1.0;
     }

@@ -356,8 +356,8 @@ ReconstructionMetrics MetricsAccumulator::mean() const {
   return m;
 }
 
-MetricsSummary summarise_metrics(const std::vector<ReconstructionMetrics>& frames, const std::vector<std::string>& groups,
-                                 const BootstrapOptions& options) {
+MetricsSummary summarise_metrics(const std::vector<ReconstructionMetrics>& frames,
+                                 const std::vector<std::string>& groups, const BootstrapOptions& options) {
   if (frames.empty()) throw Error("summarise_metrics: no frames");
   if (groups.size() != frames.size())
     throw Error("summarise_metrics: " + std::to_string(groups.size()) + " group names for " +

@@ -96,7 +96,8 @@ TEST(Bootstrap, CoversTheTrueMeanAtAboutTheNominalRate) {
   const int trials = 400;
   for (int t = 0; t < trials; ++t) {
     o.seed = static_cast<std::uint64_t>(t) + 100;
-    const BootstrapInterval ci = bootstrap_mean(normal_sample(static_cast<unsigned>(t), 40), one_frame_per_group(40), o);
+    const BootstrapInterval ci =
+        bootstrap_mean(normal_sample(static_cast<unsigned>(t), 40), one_frame_per_group(40), o);
     covered += (ci.lo <= 0.0 && 0.0 <= ci.hi) ? 1 : 0;
   }
   EXPECT_NEAR(static_cast<double>(covered) / trials, 0.95, kCoverageTolerance);
@@ -105,7 +106,8 @@ TEST(Bootstrap, CoversTheTrueMeanAtAboutTheNominalRate) {
 TEST(Bootstrap, SeededUndefinedValuesSkippedAndBadInputRejected) {
   const std::vector<double> v = normal_sample(7, 20);
   BootstrapOptions o;
-  const BootstrapInterval a = bootstrap_mean(v, one_frame_per_group(20), o), b = bootstrap_mean(v, one_frame_per_group(20), o);
+  const BootstrapInterval a = bootstrap_mean(v, one_frame_per_group(20), o);
+  const BootstrapInterval b = bootstrap_mean(v, one_frame_per_group(20), o);
   EXPECT_EQ(a.lo, b.lo);
   EXPECT_EQ(a.hi, b.hi);
   o.seed = 2;
@@ -135,8 +137,8 @@ TEST(Bootstrap, SeededUndefinedValuesSkippedAndBadInputRejected) {
   EXPECT_NEAR(both[1].hi - both[0].hi, 1.0, kExact);
   EXPECT_THROW(bootstrap_mean(std::vector<double>{}, {}), Error);
   EXPECT_THROW(bootstrap_mean(v, one_frame_per_group(19)), Error);
-  EXPECT_THROW(bootstrap_mean(std::vector<double>{1.0, std::numeric_limits<double>::infinity()}, one_frame_per_group(2)),
-               Error);
+  const std::vector<double> infinite{1.0, std::numeric_limits<double>::infinity()};
+  EXPECT_THROW(bootstrap_mean(infinite, one_frame_per_group(2)), Error);
   BootstrapOptions bad;
   bad.resamples = 0;
   EXPECT_THROW(bootstrap_mean(v, one_frame_per_group(20), bad), Error);

@@ -175,7 +175,8 @@ Array3<cfloat> noisy_scene(unsigned seed, std::size_t channels, std::size_t rang
   Array3<cfloat> cube(channels, ranges, dopplers);
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0.0, std::sqrt(sigma2 / 2));
-  for (std::size_t i = 0; i < cube.size(); ++i) cube.data()[i] = cfloat(static_cast<float>(g(rng)), static_cast<float>(g(rng)));
+  for (std::size_t i = 0; i < cube.size(); ++i)
+    cube.data()[i] = cfloat(static_cast<float>(g(rng)), static_cast<float>(g(rng)));
   std::uniform_int_distribution<std::size_t> cell(0, ranges * dopplers - 1);
   std::uniform_int_distribution<int> bin(0, static_cast<int>(channels) - 1);
   std::vector<bool> used(ranges * dopplers, false);

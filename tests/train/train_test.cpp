@@ -239,8 +239,8 @@ TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
   constexpr double kJsonSlack = 1e-12;
   for (const auto& name : names) {
     ASSERT_TRUE(j["methods"].contains(name)) << name;
-    for (const char* key : {"rd_l1", "bf_l1", "rd_l1_cell", "bf_l1_cell", "signal_rd_l1", "signal_bf_l1", "noise_leak_db",
-                            "rd_psnr_db", "bf_psnr_db"}) {
+    for (const char* key : {"rd_l1", "bf_l1", "rd_l1_cell", "bf_l1_cell", "signal_rd_l1", "signal_bf_l1",
+                            "noise_leak_db", "rd_psnr_db", "bf_psnr_db"}) {
       const auto& v = j["methods"][name][key];
       const auto& ci = j["methods"][name][std::string(key) + "_ci95"];
       ASSERT_TRUE(ci.is_array() && ci.size() == 2) << name << "." << key;

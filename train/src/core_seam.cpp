@@ -60,8 +60,8 @@ Array3<cfloat> oracle_gated_prediction(const Array3<cfloat>& label, const std::v
   return oracle_gated(label, evaluated, metric_options(signal_over_noise_db));
 }
 
-SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups, int resamples,
-                             std::uint64_t seed) {
+SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups,
+                             int resamples, std::uint64_t seed) {
   std::vector<ReconstructionMetrics> m;
   m.reserve(frames.size());
   for (const auto& f : frames) m.push_back(from_seam(f));

@@ -15,7 +15,8 @@ namespace r2s2::train::detail {
 struct SeamMetrics {
   double rd_l1 = 0, rd_psnr_db = 0, bf_l1 = 0, bf_psnr_db = 0;
   double rd_l1_cell = 0, bf_l1_cell = 0;
-  double signal_rd_l1 = std::numeric_limits<double>::quiet_NaN(), signal_bf_l1 = std::numeric_limits<double>::quiet_NaN();
+  double signal_rd_l1 = std::numeric_limits<double>::quiet_NaN();
+  double signal_bf_l1 = std::numeric_limits<double>::quiet_NaN();
   double noise_leak_db = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -30,13 +31,14 @@ SeamMetrics frame_metrics(const Array3<cfloat>& pred, const Array3<cfloat>& labe
 Array3<cfloat> oracle_gated_prediction(const Array3<cfloat>& label, const std::vector<int>& evaluated,
                                        double signal_over_noise_db);
 constexpr double kIntervalConfidence = 0.95;  // the level of every *_ci95
-// Means over frames and group-bootstrap kIntervalConfidence intervals (core's summarise_metrics); groups[f] is frame f's group.
+// Means over frames and group-bootstrap kIntervalConfidence intervals (core's summarise_metrics); groups[f] is
+// frame f's group.
 struct SeamSummary {
   SeamMetrics mean, lo, hi;
   int groups = 0;
 };
-SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups, int resamples,
-                             std::uint64_t seed);
+SeamSummary summarise_frames(const std::vector<SeamMetrics>& frames, const std::vector<std::string>& groups,
+                             int resamples, std::uint64_t seed);
 
 struct CurveSeries {
   std::string name;

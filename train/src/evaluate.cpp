@@ -147,7 +147,8 @@ EvalSummary evaluate(const EvalOptions& opt) {
     throw Error("eval: bootstrap_resamples (--bootstrap-resamples) must be >= 1, got " +
                 std::to_string(opt.bootstrap_resamples));
   if (!std::isfinite(opt.signal_over_noise_db))
-    throw Error("eval: signal_over_noise_db (--signal-db) must be finite, got " + std::to_string(opt.signal_over_noise_db));
+    throw Error("eval: signal_over_noise_db (--signal-db) must be finite, got " +
+                std::to_string(opt.signal_over_noise_db));
   Reconstructor model(opt.model_path, opt.threads);
   const CheckpointInfo& info = model.info();
   const Partition& part = model.partition();
@@ -178,7 +179,8 @@ EvalSummary evaluate(const EvalOptions& opt) {
   }
   // The bootstrap resamples scenes: each frame's manifest group (a frame without one is its own group).
   std::map<int, std::string> group_of;
-  for (const auto& f : manifest.frames) group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
+  for (const auto& f : manifest.frames)
+    group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
   std::vector<std::string> groups;
   for (int f : frames) groups.push_back(group_of[f]);
   std::vector<std::vector<SeamMetrics>> per_frame(names.size());
@@ -265,7 +267,8 @@ std::string metric_cell(const MethodMetrics& m, const MethodMetricField& f) {
   const Interval& ci = m.*(f.ci95);
   std::string cell = format_value(v, f.digits);
   // The mean alone when it is undefined, when it has no interval (a single group), or when all is one infinity.
-  if (std::isnan(v) || std::isnan(ci.lo) || std::isnan(ci.hi) || (std::isinf(v) && ci.lo == v && ci.hi == v)) return cell;
+  if (std::isnan(v) || std::isnan(ci.lo) || std::isnan(ci.hi) || (std::isinf(v) && ci.lo == v && ci.hi == v))
+    return cell;
   return cell + " [" + format_value(ci.lo, f.digits) + ", " + format_value(ci.hi, f.digits) + "]";
 }
 
@@ -301,7 +304,8 @@ std::string metrics_markdown(const EvalSummary& s) {
     << "signal L1 over cells more than " << s.signal_over_noise_db << " dB above the frame's noise; "
     << "noise leak: mean predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB, higher is "
     << "better. [lo, hi]: 95 % bootstrap interval over groups (" << s.bootstrap_resamples << " resamples, seed "
-    << s.bootstrap_seed << (s.groups < 2 ? "; none here: a single group" : "") << "). `oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a method. "
+    << s.bootstrap_seed << (s.groups < 2 ? "; none here: a single group" : "")
+    << "). `oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a method. "
     << "Model reconstruction " << format_value(s.model_ms_per_frame, 2) << " ms/frame.\n\n";
   o << "| method |";
   for (const auto& f : method_metric_fields()) o << " " << f.heading << " |";

@@ -412,7 +412,10 @@ std::string transfer_json(const TransferSummary& s) {
   j["sim_val_frames"] = s.sim_val_frames;
   j["real_test_groups"] = s.real_test_groups;
   j["sim_val_groups"] = s.sim_val_groups;
-  j["bootstrap"] = {{"resamples", s.bootstrap_resamples}, {"seed", s.bootstrap_seed}, {"confidence", detail::kIntervalConfidence}, {"unit", "group"}};
+  j["bootstrap"] = {{"resamples", s.bootstrap_resamples},
+                    {"seed", s.bootstrap_seed},
+                    {"confidence", detail::kIntervalConfidence},
+                    {"unit", "group"}};
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (const auto& r : s.rows) {
     nlohmann::ordered_json row;
@@ -434,7 +437,8 @@ std::string transfer_markdown(const TransferSummary& s) {
   std::ostringstream o;
   o << "Task `" << s.task << "`: " << s.real_test_frames << " held-out real frames (" << s.real_test_groups
     << (s.real_test_groups == 1 ? " group" : " groups") << "), " << s.sim_val_frames << " sim validation frames ("
-    << s.sim_val_groups << (s.sim_val_groups == 1 ? " group" : " groups") << "). L1 (lower is better): paper eq. 3 as a ratio of norms (RD per channel, BF global), "
+    << s.sim_val_groups << (s.sim_val_groups == 1 ? " group" : " groups")
+    << "). L1 (lower is better): paper eq. 3 as a ratio of norms (RD per channel, BF global), "
     << "the per-cell reading, and the ratio over signal cells only (label > noise + 10 dB); noise leak: mean "
     << "predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB (higher is better). "
     << "[lo, hi]: 95 % bootstrap interval over frame groups (" << s.bootstrap_resamples << " resamples, seed "
@@ -448,7 +452,8 @@ std::string transfer_markdown(const TransferSummary& s) {
     for (std::size_t k = 0; k < fields.size(); ++k) o << "---|";
     o << "\n";
     for (const auto& r : s.rows) {
-      o << "| " << r.model << " | " << (r.budget < 0 ? "-" : budget_label(r.budget)) << " | " << r.real_train_frames << " |";
+      o << "| " << r.model << " | " << (r.budget < 0 ? "-" : budget_label(r.budget)) << " | " << r.real_train_frames
+        << " |";
       for (const auto& f : fields) o << " " << metric_cell(real ? r.real : r.sim_val, f) << " |";
       o << "\n";
     }

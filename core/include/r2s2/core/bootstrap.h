@@ -32,8 +32,8 @@ struct BootstrapInterval {
 // a figure is undefined: it is left out of that series' means (a series with no defined value gives NaN
 // throughout; resamples without a defined value are left out of the percentiles). Percentiles interpolate
 // linearly between order statistics. With a single group there is no spread between groups to resample:
-// lo and hi are NaN (undefined), not a falsely certain [mean, mean]. Throws r2s2::Error on no frames, a series whose length differs from
-// groups, an infinite value or options out of range.
+// lo and hi are NaN (undefined), not a falsely certain [mean, mean]. Throws r2s2::Error on no frames, a series
+// whose length differs from groups, an infinite value or options out of range.
 std::vector<BootstrapInterval> bootstrap_mean(const std::vector<std::vector<double>>& series,
                                               const std::vector<std::string>& groups,
                                               const BootstrapOptions& options = {});

@@ -136,7 +136,7 @@ struct MetricsSummary {
 // Means and group-bootstrap confidence intervals (bootstrap_mean; groups[f] is frame f's group, e.g. the
 // dataset manifest's scene). Same frame checks as MetricsAccumulator::add; throws r2s2::Error when there is no
 // frame or groups has another length.
-MetricsSummary summarise_metrics(const std::vector<ReconstructionMetrics>& frames, const std::vector<std::string>& groups,
-                                 const BootstrapOptions& options = {});
+MetricsSummary summarise_metrics(const std::vector<ReconstructionMetrics>& frames,
+                                 const std::vector<std::string>& groups, const BootstrapOptions& options = {});
 
 }  // namespace r2s2

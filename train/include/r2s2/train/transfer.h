@@ -33,7 +33,7 @@ struct TransferOptions {
 };
 
 struct TransferRow {
-  std::string model;           // the baselines of r2s2 eval, oracle_gated (reference), sim_only, real_only, sim_finetuned
+  std::string model;           // r2s2 eval's baselines, oracle_gated (reference), sim_only, real_only, sim_finetuned
   int budget = -1;             // real training frames requested (0 = all); -1 = not trained on real frames
   int real_train_frames = 0;   // real frames actually trained on
   MethodMetrics real;          // on the real test frames
