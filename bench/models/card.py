@@ -1,0 +1,62 @@
+#!/usr/bin/env python3
+"""Writes the JSON card of one shipped model (models/NAME.json) from its training run and evaluation.
+
+usage: card.py --name NAME --run RUN_DIR --eval EVAL_DIR --data DATASET --command "..." --data-seed N
+               --out models/NAME.json [--note TEXT]
+
+The card holds: the exact command that trained it, its data seed and the commit, the training time on this
+machine (sum of the epochs' wall times), the validation metrics with their 95 % intervals (r2s2 eval's
+metrics.json, every method), the radar config it expects (the dataset's), and the training config.
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import tempfile
+
+
+def main():
+    p = argparse.ArgumentParser()
+    for k in ("--name", "--run", "--eval", "--data", "--command", "--out"):
+        p.add_argument(k, required=True)
+    p.add_argument("--data-seed", type=int, required=True)
+    p.add_argument("--note", default="")
+    a = p.parse_args()
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    commit = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip() != ""
+    seconds, epochs = 0.0, 0
+    with open(os.path.join(a.run, "metrics.jsonl")) as f:
+        for line in f:
+            r = json.loads(line)
+            if r.get("type") == "epoch":
+                seconds += r["seconds"]
+                epochs += 1
+    metrics = json.load(open(os.path.join(a.eval, "metrics.json")))
+    manifest = json.load(open(os.path.join(a.data, "manifest.json")))
+    card = {
+        "name": a.name,
+        "checkpoint": a.name + ".pt",
+        "command": a.command,
+        "data_seed": a.data_seed,
+        "commit": commit + ("-dirty" if dirty else ""),
+        "training": {"epochs": epochs, "seconds": round(seconds, 1),
+                     "machine": f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}"},
+        "config": json.load(open(os.path.join(a.run, "config.json"))),
+        "validation": metrics,
+        "radar": manifest["radar"],
+    }
+    if a.note:
+        card["note"] = a.note
+    out_dir = os.path.dirname(os.path.abspath(a.out))
+    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".card.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(card, f, indent=2)
+        f.write("\n")
+    os.replace(tmp, a.out)  # atomic
+
+
+if __name__ == "__main__":
+    main()
