@@ -15,7 +15,7 @@ namespace r2s2::tools {
 namespace {
 
 struct DatasetArgs {
-  std::string kinds = "urban,highway", radar, out, options, shard = "0/1";
+  std::string kinds = "urban,highway", radar, out, options, shard = "0/1", device_errors = "per-dataset";
   int scenes = 1, frames = 1, threads = 0;
   unsigned long long seed = 0;
   double frame_rate = 0, val_fraction = 0.2;
@@ -56,6 +56,11 @@ void add_dataset(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   cmd->add_option("--options", a->options, "Simulator options JSON (docs/sim.md)")->check(CLI::ExistingFile);
   cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--device-errors", a->device_errors,
+                  "Per-channel gain/phase errors: per-dataset (one device for every scene) or per-scene "
+                  "(each scene draws its own, for robustness studies)")
+      ->check(CLI::IsMember({"per-dataset", "per-scene"}))
+      ->capture_default_str();
   cmd->add_flag("--no-wheel-spin", a->no_wheel_spin, "Do not animate wheel rotation in the scenes");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
@@ -70,6 +75,7 @@ void add_dataset(CLI::App& app) {
     job.frame_rate_hz = a->frame_rate;
     job.validation_fraction = a->val_fraction;
     job.scene.wheel_spin = !a->no_wheel_spin;
+    job.device_errors = sim::parse_device_errors(a->device_errors);
     parse_shard(a->shard, job.shard_index, job.shard_count);
     job.threads = resolve_threads(a->threads);
     if (!a->quiet && ::isatty(STDERR_FILENO)) job.progress = print_progress;

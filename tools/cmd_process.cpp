@@ -3,9 +3,11 @@
 
 #include "command.h"
 #include "r2s2/core/cfar.h"
+#include "r2s2/core/io_util.h"
 #include "r2s2/core/npy.h"
 #include "r2s2/core/pipeline.h"
 #include "r2s2/core/point_targets.h"
+#include "r2s2/core/tdm.h"
 
 namespace r2s2::tools {
 namespace {
@@ -14,7 +16,7 @@ struct ProcessArgs {
   std::string radar, in, out, window = "hann", doppler_window, beamformer = "fft", cfar = "ca", calibration;
   int azimuth_bins = 64, threads = 0;
   double pfa = 1e-4;
-  bool remove_dc = false, remove_static = false, no_tdm = false;
+  bool remove_dc = false, remove_static = false, no_tdm = false, no_disambiguation = false, alias_stats = false;
 };
 
 void add_process(CLI::App& app) {
@@ -32,7 +34,11 @@ void add_process(CLI::App& app) {
   cmd->add_option("--azimuth-bins", a->azimuth_bins, "Azimuth bins (FFT length or angle grid)")->capture_default_str();
   cmd->add_flag("--remove-dc", a->remove_dc, "Subtract each chirp's mean");
   cmd->add_flag("--remove-static", a->remove_static, "Subtract the mean over chirps (static clutter)");
-  cmd->add_flag("--no-tdm-compensation", a->no_tdm, "Skip the TDM-MIMO Doppler phase compensation");
+  cmd->add_flag("--no-tdm-compensation", a->no_tdm, "Skip the TDM-MIMO Doppler phase compensation (and disambiguation)");
+  cmd->add_flag("--no-tdm-disambiguation", a->no_disambiguation,
+                "Keep the measured (aliased) Doppler: no per-cell TDM alias hypothesis, velocities within +-v_max");
+  cmd->add_flag("--alias-stats", a->alias_stats,
+                "Also write alias_stats.json: share of cells > 10 dB above the noise with a nonzero TDM alias hypothesis");
   cmd->add_option("--threads", a->threads, "Threads (0 = all cores)")->capture_default_str();
   cmd->callback([a] {
     RadarConfig cfg = load_radar_config(a->radar);
@@ -43,6 +49,7 @@ void add_process(CLI::App& app) {
     o.range_doppler.remove_dc = a->remove_dc;
     o.range_doppler.remove_static_clutter = a->remove_static;
     o.range_doppler.compensate_tdm = !a->no_tdm;
+    o.range_doppler.disambiguate_tdm = !a->no_disambiguation;
     o.beamformer = parse_beamformer(a->beamformer);
     o.beamform.azimuth_bins = a->azimuth_bins;
     o.detection.cfar.kind = parse_cfar(a->cfar);
@@ -62,6 +69,14 @@ void add_process(CLI::App& app) {
     write_processed_frame(a->out, f, cfg);
     std::cout << "process: " << f.detections.size() << " detections; wrote " << a->out
               << "/{rd.npy,detections.json,rd.png,range_azimuth.png,bev.png}\n";
+    if (a->alias_stats) {
+      const TdmAliasStats st = tdm_alias_stats(f.range_doppler, f.tdm.hypothesis);
+      write_text_atomic(a->out + "/alias_stats.json", tdm_alias_stats_to_json(st));
+      std::cout << "process: " << st.nonzero_cells << " of " << st.signal_cells
+                << " signal cells carry a nonzero TDM alias hypothesis"
+                << (f.tdm.applied ? "" : " (disambiguation off or not possible)") << "; wrote " << a->out
+                << "/alias_stats.json\n";
+    }
   });
 }
 

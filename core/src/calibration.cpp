@@ -25,6 +25,9 @@ ChannelCalibration estimate_channel_calibration(const AdcCube& adc, const RadarC
                                                 const CalibrationOptions& options) {
   RangeDopplerOptions rdo;
   rdo.threads = options.threads;
+  // The reflector is static (no alias), and the array is not calibrated yet: an alias hypothesis chosen by
+  // coherence would absorb part of the very Tx phase offsets being measured.
+  rdo.disambiguate_tdm = false;
   RangeDopplerProcessor proc(radar, rdo);  // checks the cube shape
   const RangeDopplerCube rd = proc.process(adc);
   const int channels = static_cast<int>(rd.dim(0)), bins = static_cast<int>(rd.dim(1)),

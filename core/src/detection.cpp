@@ -124,6 +124,7 @@ std::string detections_to_json(const std::vector<Detection>& detections) {
     o["x_m"] = d.x_m;
     o["y_m"] = d.y_m;
     o["velocity_mps"] = d.velocity_mps;
+    o["doppler_alias"] = d.doppler_alias;
     o["snr_db"] = d.snr_db;
     o["power_db"] = d.power_db;
     array.push_back(o);

@@ -47,7 +47,7 @@ FrameProcessor::FrameProcessor(const RadarConfig& config, const ProcessOptions& 
 
 ProcessedFrame FrameProcessor::process(const AdcCube& adc) const {
   ProcessedFrame f;
-  f.range_doppler = range_doppler_.process(adc);
+  f.range_doppler = range_doppler_.process(adc, &f.tdm);
   f.range_doppler_power = range_doppler_power(f.range_doppler);
   RangeAzimuthMap full = range_azimuth_map(f.range_doppler, config_, options_.beamformer, options_.beamform);
   const std::vector<double> axis = azimuth_axis_rad(config_, options_.beamformer, options_.beamform);
@@ -67,6 +67,7 @@ ProcessedFrame FrameProcessor::process(const AdcCube& adc) const {
     return estimate_azimuths(cell, cfg, kind, bf, max_targets);
   };
   f.detections = detect_targets(f.range_doppler, config_, estimator, options_.detection);
+  if (f.tdm.applied) apply_tdm_velocities(f.detections, f.tdm.hypothesis, config_);
   f.bev = polar_to_cartesian(f.range_azimuth, config_.range_resolution_m(), f.azimuth_axis_rad, options_.bev);
   return f;
 }

@@ -42,6 +42,8 @@ struct RangeDopplerProcessor::Impl {
 RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options)
     : impl_(std::make_unique<Impl>()) {
   config.validate();
+  if (options.disambiguate_tdm && (!std::isfinite(options.disambiguation.gate_db) || options.disambiguation.fft_bins < 1))
+    throw Error("range-Doppler: TDM disambiguation needs a finite gate_db and fft_bins >= 1");
   Impl& m = *impl_;
   m.config = config;
   m.options = options;
@@ -72,13 +74,13 @@ const RangeDopplerOptions& RangeDopplerProcessor::options() const { return impl_
 int RangeDopplerProcessor::range_bins() const { return impl_->range_bins; }
 int RangeDopplerProcessor::doppler_bins() const { return impl_->chirps; }
 
-RangeDopplerCube RangeDopplerProcessor::process(const AdcCube& adc) const {
+RangeDopplerCube RangeDopplerProcessor::process(const AdcCube& adc, TdmDisambiguationSummary* tdm) const {
   RangeDopplerCube out(impl_->channels, impl_->range_bins, impl_->chirps);
-  process_into(adc, out);
+  process_into(adc, out, tdm);
   return out;
 }
 
-void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& out) const {
+void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& out, TdmDisambiguationSummary* tdm) const {
   const Impl& m = *impl_;
   if (adc.dim(0) != static_cast<std::size_t>(m.channels) || adc.dim(1) != static_cast<std::size_t>(m.chirps) ||
       adc.dim(2) != static_cast<std::size_t>(m.samples))
@@ -160,6 +162,15 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
         }
     }
   });
+  // 6. TDM Doppler disambiguation: needs every channel of a cell, so after the per-channel pass.
+  TdmDisambiguationSummary summary;
+  summary.tx_count = m.config.num_tx_in_order();
+  if (m.options.compensate_tdm && m.options.disambiguate_tdm && summary.tx_count > 1) {
+    TdmDisambiguationOptions dopt = m.options.disambiguation;
+    dopt.threads = m.options.threads;
+    summary = disambiguate_tdm(out, m.config, dopt);
+  }
+  if (tdm) *tdm = std::move(summary);
 }
 
 void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config) {

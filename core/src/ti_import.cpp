@@ -273,6 +273,8 @@ ImportSummary import_capture(const CaptureDescription& capture, const std::strin
   prov["trailing_bytes_dropped"] = rec.trailing_bytes();
   prov["lost_packets"] = rec.packets().lost_packets;
   prov["lost_bytes"] = rec.packets().lost_bytes;
+  // What the range-Doppler preprocessing of this dataset should do (RangeDopplerOptions::disambiguate_tdm).
+  prov["preprocessing"] = {{"tdm_disambiguation", sf.radar.num_tx_in_order() > 1}};
   prov["calibration"] = options.calibration
                             ? detail::parse_json(channel_calibration_to_json(*options.calibration), "calibration")
                             : json(nullptr);

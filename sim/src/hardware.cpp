@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "r2s2/core/error.h"
 #include "r2s2/core/fft.h"
 #include "r2s2/core/parallel.h"
@@ -47,6 +49,36 @@ class Gaussian {
 };
 
 }  // namespace
+
+DeviceDraw resolve_device(const RadarConfig& radar, const HardwareOptions& o, std::uint64_t device_seed) {
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  for (const auto* list : {&o.channel_gains_db, &o.channel_phases_deg})
+    if (!list->empty() && list->size() != C)
+      throw Error("hardware: channel_gains_db/channel_phases_deg have " + std::to_string(list->size()) +
+                  " values but the radar '" + radar.name + "' has " + std::to_string(C) + " virtual channels");
+  DeviceDraw d;
+  d.seed = device_seed;
+  d.channel_gains_db.assign(C, 0.0);
+  d.channel_phases_deg.assign(C, 0.0);
+  for (std::size_t ch = 0; ch < C; ++ch) {
+    if (o.channel_errors) {
+      Gaussian gd(device_seed, ch, kGain);
+      d.channel_gains_db[ch] = o.channel_gain_error_db * gd.next();
+      d.channel_phases_deg[ch] = o.channel_phase_error_deg * gd.next();
+    }
+    if (o.channel_gains_db.size() == C) d.channel_gains_db[ch] += o.channel_gains_db[ch];
+    if (o.channel_phases_deg.size() == C) d.channel_phases_deg[ch] += o.channel_phases_deg[ch];
+  }
+  return d;
+}
+
+std::string device_draw_json(const DeviceDraw& d) {
+  nlohmann::ordered_json j;
+  j["seed"] = d.seed;
+  j["channel_gains_db"] = d.channel_gains_db;
+  j["channel_phases_deg"] = d.channel_phases_deg;
+  return j.dump();
+}
 
 double thermal_noise_sigma_v(const RadarConfig& radar, double noise_figure_db) {
   const double f = std::pow(10.0, noise_figure_db / 10.0);
@@ -157,17 +189,12 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
   }
 
   const double iq_g = std::pow(10.0, o.iq_gain_imbalance_db / 20.0), iq_phi = o.iq_phase_imbalance_deg * deg;
+  const DeviceDraw device = resolve_device(radar, o, device_seed);
   parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
     for (std::size_t ch = c0; ch < c1; ++ch) {
       // Fixed per-device draws.
-      std::complex<double> channel_gain(1.0, 0.0);
-      if (o.channel_errors) {
-        Gaussian gd(device_seed, ch, kGain);
-        const double gdb = o.channel_gain_error_db * gd.next(), ph = o.channel_phase_error_deg * deg * gd.next();
-        channel_gain = std::polar(std::pow(10.0, gdb / 20.0), ph);
-      }
-      if (!o.channel_gains_db.empty()) channel_gain *= std::pow(10.0, o.channel_gains_db[ch] / 20.0);
-      if (!o.channel_phases_deg.empty()) channel_gain *= std::polar(1.0, o.channel_phases_deg[ch] * deg);
+      const std::complex<double> channel_gain =
+          std::polar(std::pow(10.0, device.channel_gains_db[ch] / 20.0), device.channel_phases_deg[ch] * deg);
       std::complex<double> dc(0, 0);
       if (o.dc_offset) {
         Gaussian gd(device_seed, ch, kDc);

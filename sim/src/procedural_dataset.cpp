@@ -30,7 +30,44 @@ std::string scene_group(int index, SceneKind kind) {
   return buf;
 }
 
+// Uniform in [0, 1) from a counter stream of the device seed.
+double device_uniform(std::uint64_t seed, std::uint64_t purpose) {
+  return static_cast<double>(mix_seed(mix_seed(seed, 0x64657669ull), purpose) >> 11) * (1.0 / 9007199254740992.0);
+}
+
 }  // namespace
+
+std::string device_errors_name(DeviceErrors mode) { return mode == DeviceErrors::PerScene ? "per-scene" : "per-dataset"; }
+
+DeviceErrors parse_device_errors(const std::string& name) {
+  if (name == "per-dataset") return DeviceErrors::PerDataset;
+  if (name == "per-scene") return DeviceErrors::PerScene;
+  throw Error("device errors '" + name + "': use per-dataset or per-scene");
+}
+
+DeviceDraw dataset_device(const ProceduralDatasetJob& job) {
+  const HardwareOptions& given = job.options.hardware;
+  const std::uint64_t seed = device_seed(job.seed);
+  HardwareOptions h;
+  h.channel_errors = false;
+  if (!given.channel_gains_db.empty() || !given.channel_phases_deg.empty()) {
+    h.channel_gains_db = given.channel_gains_db;  // a measured device overrides any draw
+    h.channel_phases_deg = given.channel_phases_deg;
+  } else if (job.options.scene_hardware) {
+    const SceneRanges r = job.scene.ranges ? *job.scene.ranges
+                                           : default_scene_ranges(job.kinds.empty() ? SceneKind::Urban : job.kinds[0]);
+    h.channel_errors = true;
+    h.channel_gain_error_db = r.channel_gain_error_db.min +
+                              (r.channel_gain_error_db.max - r.channel_gain_error_db.min) * device_uniform(seed, 1);
+    h.channel_phase_error_deg = r.channel_phase_error_deg.min +
+                                (r.channel_phase_error_deg.max - r.channel_phase_error_deg.min) * device_uniform(seed, 2);
+  } else if (given.channel_errors) {
+    h.channel_errors = true;
+    h.channel_gain_error_db = given.channel_gain_error_db;
+    h.channel_phase_error_deg = given.channel_phase_error_deg;
+  }
+  return resolve_device(job.radar, h, seed);
+}
 
 std::vector<bool> validation_scene_mask(int scenes, double fraction, std::uint64_t seed) {
   if (scenes < 0) throw Error("dataset: scene count must not be negative");
@@ -68,6 +105,15 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
   const std::vector<bool> validation = validation_scene_mask(job.scenes, job.validation_fraction, job.seed);
   const std::string scene_dir = job.out_dir + "/scenes";
   make_directories(scene_dir);
+  // One device for every scene: its errors become explicit per-channel values, the scenes' own draws are off.
+  SimOptions options = job.options;
+  if (job.device_errors == DeviceErrors::PerDataset) {
+    const DeviceDraw device = dataset_device(job);
+    options.hardware.channel_errors = false;
+    options.hardware.channel_gains_db = device.channel_gains_db;
+    options.hardware.channel_phases_deg = device.channel_phases_deg;
+    options.scene_channel_errors = false;
+  }
 
   ProceduralDatasetSummary summary;
   json index = json::array();
@@ -110,7 +156,7 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
     SimulationJob sj;
     sj.scene_path = path;
     sj.radar = job.radar;
-    sj.options = job.options;
+    sj.options = options;
     sj.out_dir = job.out_dir;
     sj.frames = job.frames_per_scene;
     sj.first_index = first;
@@ -143,7 +189,8 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
     summary.frames_skipped += s.frames_skipped;
   }
   json idx = {{"format", "r2s2-procedural-dataset"}, {"version", 1}, {"seed", job.seed}, {"frame_rate_hz", rate},
-              {"validation_fraction", job.validation_fraction}, {"scenes", index}};
+              {"validation_fraction", job.validation_fraction}, {"device_errors", device_errors_name(job.device_errors)},
+              {"scenes", index}};
   write_text_atomic(scene_dir + "/index.json", idx.dump(1) + "\n");
   summary.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;

@@ -105,6 +105,7 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     r.finish();
   }
   read(top, "scene_hardware", o.scene_hardware);
+  read(top, "scene_channel_errors", o.scene_channel_errors);
   read(top, "noise_margin_db", o.noise_margin_db);
   if (top.has("output")) {
     ObjectReader r = top.child("output");
@@ -159,6 +160,7 @@ std::string sim_options_to_json(const SimOptions& o) {
                    {"channel_gains_db", h.channel_gains_db},
                    {"channel_phases_deg", h.channel_phases_deg}};
   j["scene_hardware"] = o.scene_hardware;
+  j["scene_channel_errors"] = o.scene_channel_errors;
   j["noise_margin_db"] = o.noise_margin_db;
   j["output"] = {{"paths", o.output.paths},
                  {"camera", o.output.camera},

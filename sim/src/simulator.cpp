@@ -118,7 +118,7 @@ std::string paths_json(const Scene& scene, int index, const std::vector<Path>& p
 // Scene-generator hardware draws (asset.extras.r2s2.hardware) over the options; unknown keys are left alone
 // because the generator owns that schema.
 HardwareOptions apply_scene_hardware(HardwareOptions h, const std::string& text, const RadarConfig& radar,
-                                     std::uint64_t& device_seed, const std::string& source) {
+                                     std::uint64_t& device_seed, const std::string& source, bool channel_errors) {
   if (text.empty()) return h;
   json j = r2s2::detail::parse_json(text, source + ": asset.extras.r2s2.hardware");
   if (!j.is_object()) throw Error(source + ": asset.extras.r2s2.hardware must be an object");
@@ -130,10 +130,12 @@ HardwareOptions apply_scene_hardware(HardwareOptions h, const std::string& text,
   };
   num("noise_figure_db", h.noise_figure_db);
   num("phase_noise_dbc_per_hz", h.phase_noise_dbc_per_hz);
-  if (num("channel_gain_error_db", h.channel_gain_error_db) | num("channel_phase_error_deg", h.channel_phase_error_deg))
-    h.channel_errors = h.channel_gain_error_db > 0 || h.channel_phase_error_deg > 0;
-  if (j.contains("channel_error_seed") && j["channel_error_seed"].is_number_unsigned())
-    device_seed = mix_seed(device_seed, j["channel_error_seed"].get<std::uint64_t>());
+  if (channel_errors) {
+    if (num("channel_gain_error_db", h.channel_gain_error_db) | num("channel_phase_error_deg", h.channel_phase_error_deg))
+      h.channel_errors = h.channel_gain_error_db > 0 || h.channel_phase_error_deg > 0;
+    if (j.contains("channel_error_seed") && j["channel_error_seed"].is_number_unsigned())
+      device_seed = mix_seed(device_seed, j["channel_error_seed"].get<std::uint64_t>());
+  }
   if (num("iq_gain_imbalance_db", h.iq_gain_imbalance_db) | num("iq_phase_imbalance_deg", h.iq_phase_imbalance_deg))
     h.iq_imbalance = radar.waveform.sampling == Sampling::Complex &&
                      (h.iq_gain_imbalance_db != 0 || h.iq_phase_imbalance_deg != 0);
@@ -188,6 +190,8 @@ class FileLock {
 
 }  // namespace
 
+std::uint64_t device_seed(std::uint64_t dataset_seed) { return mix_seed(dataset_seed, kDeviceSeed); }
+
 std::uint64_t frame_seed(std::uint64_t dataset_seed, int frame_index) {
   return mix_seed(mix_seed(dataset_seed, 0x72327332ULL), static_cast<std::uint64_t>(frame_index));
 }
@@ -212,14 +216,16 @@ FrameSimulator::FrameSimulator(const Scene& scene, const RadarConfig& radar, con
   impl_->radar = radar;
   impl_->options = options;
   impl_->dataset_seed = dataset_seed;
-  impl_->device_seed = mix_seed(dataset_seed, kDeviceSeed);
+  impl_->device_seed = device_seed(dataset_seed);
   impl_->hardware = options.hardware;
   if (options.scene_hardware)
-    impl_->hardware = apply_scene_hardware(options.hardware, scene.scene_hardware_json(), radar, impl_->device_seed, scene.source());
+    impl_->hardware = apply_scene_hardware(options.hardware, scene.scene_hardware_json(), radar, impl_->device_seed,
+                                           scene.source(), options.scene_channel_errors);
   impl_->tracer = std::make_unique<Tracer>(scene);
 }
 FrameSimulator::~FrameSimulator() = default;
 const HardwareOptions& FrameSimulator::hardware() const { return impl_->hardware; }
+DeviceDraw FrameSimulator::device() const { return resolve_device(impl_->radar, impl_->hardware, impl_->device_seed); }
 const SimOptions& FrameSimulator::options() const { return impl_->options; }
 
 FrameResult FrameSimulator::simulate(int frame_index, double time_s, int threads) {
@@ -286,6 +292,13 @@ int merge_part_manifests(const std::string& out_dir) {
     prov["scene"] = part_prov[0].value("scene", "");
     prov["seed"] = part_prov[0].value("seed", json());
   }
+  // One device for the whole dataset when every part has the same draw (r2s2 dataset's default); a per-scene
+  // draw leaves it in the parts only.
+  bool one_device = part_prov[0].contains("device");
+  for (const json& p : part_prov) one_device = one_device && p.value("device", json()) == part_prov[0]["device"];
+  if (one_device) prov["device"] = part_prov[0]["device"];
+  // What the range-Doppler preprocessing of this dataset should do (core RangeDopplerOptions).
+  prov["preprocessing"] = {{"tdm_disambiguation", merged.radar.num_tx_in_order() > 1}};
   merged.provenance_json = prov.dump();
   save_dataset_manifest(out_dir, merged);
   return static_cast<int>(merged.frames.size());
@@ -331,6 +344,7 @@ SimulationSummary run_simulation(const SimulationJob& job) {
   prov["split"] = split_name(job.split);
   prov["shard"] = {{"index", job.shard_index}, {"count", job.shard_count}};
   prov["options"] = r2s2::detail::parse_json(sim_options_to_json(job.options), "options");
+  prov["device"] = r2s2::detail::parse_json(device_draw_json(sim.device()), "device");
   prov["scene_hardware"] = scene.scene_hardware_json().empty() || !job.options.scene_hardware
                                ? json()
                                : r2s2::detail::parse_json(scene.scene_hardware_json(), "scene hardware");

@@ -86,7 +86,10 @@ TEST(Calibration, RecoversKnownChannelGains) {
     AdcCube fixed = cube;
     apply_channel_calibration(fixed, cal);
     const AdcCube ideal = reflector_cube(radar, 38, az, nullptr);
-    RangeDopplerProcessor proc(radar);
+    // Calibration commutes with the linear chain only: TDM disambiguation must see the calibrated cube.
+    RangeDopplerOptions linear;
+    linear.disambiguate_tdm = false;
+    RangeDopplerProcessor proc(radar, linear);
     const RangeDopplerCube rd_fixed = proc.process(fixed), rd_ideal = proc.process(ideal);
     RangeDopplerCube rd_then = proc.process(cube);
     apply_channel_calibration(rd_then, cal);
@@ -288,7 +291,9 @@ TEST(RealRoad, TxPhaseOffsetsOfTheApproachingTarget) {
   CaptureRecording rec(c, test::real_data_dir() + "/awr1843-road/radar");
   const std::size_t sf = c.find_subframe("usrr");
   const RadarConfig& radar = c.subframes[sf].radar;
-  RangeDopplerProcessor proc(radar);
+  RangeDopplerOptions measured;
+  measured.disambiguate_tdm = false;  // the alias is undone by hand below, from the README's velocity
+  RangeDopplerProcessor proc(radar, measured);
   constexpr int kSkipBins = 20;        // DC and mixer leakage at both ends of the complex range spectrum
   constexpr int kAliasedBins = 4;      // Doppler bins next to +v_max where the aliased target lands
   constexpr double kOverMedian = 100;  // cell power over the frame's median: the target, not clutter

@@ -179,7 +179,7 @@ TEST(Detection, SeveralAzimuthsPerCellAndJsonFields) {
   ASSERT_TRUE(j.is_array());
   ASSERT_EQ(j.size(), dets.size());
   for (std::size_t i = 0; i < dets.size(); ++i) {
-    EXPECT_EQ(j[i].size(), 9u);
+    EXPECT_EQ(j[i].size(), 10u);
     EXPECT_EQ(j[i]["range_bin"].get<int>(), dets[i].range_bin);
     EXPECT_EQ(j[i]["doppler_bin"].get<int>(), dets[i].doppler_bin);
     EXPECT_DOUBLE_EQ(j[i]["range_m"].get<double>(), dets[i].range_m);
@@ -187,6 +187,7 @@ TEST(Detection, SeveralAzimuthsPerCellAndJsonFields) {
     EXPECT_DOUBLE_EQ(j[i]["x_m"].get<double>(), dets[i].x_m);
     EXPECT_DOUBLE_EQ(j[i]["y_m"].get<double>(), dets[i].y_m);
     EXPECT_DOUBLE_EQ(j[i]["velocity_mps"].get<double>(), dets[i].velocity_mps);
+    EXPECT_EQ(j[i]["doppler_alias"].get<int>(), dets[i].doppler_alias);
     EXPECT_DOUBLE_EQ(j[i]["snr_db"].get<double>(), dets[i].snr_db);
     EXPECT_DOUBLE_EQ(j[i]["power_db"].get<double>(), dets[i].power_db);
   }

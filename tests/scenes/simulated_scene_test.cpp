@@ -197,6 +197,58 @@ TEST(SimulatedScene, DatasetSplitsBySceneShardsAndResumes) {
   std::filesystem::remove_all(dir);
 }
 
+// One device per dataset: every part (scene) records the same draw, the manifest carries it, and it is what
+// dataset_device gives for the seed. The per-scene option gives each scene its own draw and no shared one.
+TEST(SimulatedScene, DatasetSharesOneDeviceDrawUnlessPerScene) {
+  const auto dir = temp_dir("device");
+  ProceduralDatasetJob job = small_job((dir / "one").string(), 0, 1);
+  job.scenes = 2;
+  job.frames_per_scene = 2;
+  job.radar.waveform.chirp_loops_per_frame = 16;  // fewer chirps: a quicker test, same device physics
+  build_procedural_dataset(job);
+  const DatasetManifest m = load_dataset_manifest(job.out_dir);
+  ASSERT_EQ(m.frames.size(), 4u);
+  const auto prov = nlohmann::json::parse(m.provenance_json);
+  ASSERT_TRUE(prov.contains("device"));
+  const DeviceDraw expected = dataset_device(job);
+  EXPECT_EQ(prov["device"], nlohmann::json::parse(device_draw_json(expected)));
+  EXPECT_EQ(prov["device"]["seed"].get<std::uint64_t>(), device_seed(job.seed));
+  const std::size_t C = static_cast<std::size_t>(job.radar.num_virtual_channels());
+  ASSERT_EQ(prov["device"]["channel_gains_db"].size(), C);
+  ASSERT_EQ(prov["device"]["channel_phases_deg"].size(), C);
+  double spread = 0;
+  for (std::size_t c = 1; c < C; ++c)
+    spread = std::max(spread, std::abs(expected.channel_phases_deg[c] - expected.channel_phases_deg[0]));
+  EXPECT_GT(spread, 0.0);  // a real draw, not all zeros
+  ASSERT_EQ(prov["parts"].size(), 2u);
+  for (const auto& part : prov["parts"]) EXPECT_EQ(part["device"], prov["device"]);
+  EXPECT_EQ(prov["preprocessing"]["tdm_disambiguation"], true);
+  // Same seed, same draw; another seed, another draw.
+  EXPECT_EQ(device_draw_json(dataset_device(job)), device_draw_json(expected));
+  ProceduralDatasetJob other = job;
+  other.seed = job.seed + 1;
+  EXPECT_NE(device_draw_json(dataset_device(other)), device_draw_json(expected));
+  // A measured device (r2s2 fit-hardware's explicit lists) is the device as given.
+  ProceduralDatasetJob fitted = job;
+  fitted.options.hardware.channel_gains_db.assign(C, 0.25);
+  fitted.options.hardware.channel_phases_deg.assign(C, -4.0);
+  const DeviceDraw f = dataset_device(fitted);
+  EXPECT_EQ(f.channel_gains_db, fitted.options.hardware.channel_gains_db);
+  EXPECT_EQ(f.channel_phases_deg, fitted.options.hardware.channel_phases_deg);
+
+  ProceduralDatasetJob per_scene = job;
+  per_scene.out_dir = (dir / "per-scene").string();
+  per_scene.frames_per_scene = 1;
+  per_scene.device_errors = DeviceErrors::PerScene;
+  build_procedural_dataset(per_scene);
+  const auto ps = nlohmann::json::parse(load_dataset_manifest(per_scene.out_dir).provenance_json);
+  EXPECT_FALSE(ps.contains("device"));
+  ASSERT_EQ(ps["parts"].size(), 2u);
+  EXPECT_NE(ps["parts"][0]["device"]["channel_phases_deg"], ps["parts"][1]["device"]["channel_phases_deg"]);
+  EXPECT_NE(ps["parts"][0]["device"]["channel_phases_deg"], prov["device"]["channel_phases_deg"]);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace r2s2::sim
 #endif

@@ -257,5 +257,39 @@ TEST(Hardware, DeviceImperfectionsAreFixedAcrossFrames) {
   EXPECT_NE(std::memcmp(d.data(), e.data(), d.size() * sizeof(cfloat)), 0);
 }
 
+// resolve_device reports exactly the per-channel errors apply_hardware applies: the Gaussian draw of
+// channel_errors plus the explicit lists, read back from a constant cube channel by channel.
+TEST(Hardware, ResolvedDeviceIsWhatApplyHardwareApplies) {
+  RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  const std::size_t C = static_cast<std::size_t>(cfg.num_virtual_channels());
+  HardwareOptions h = all_off();
+  h.channel_errors = true;
+  h.channel_gain_error_db = 0.8;
+  h.channel_phase_error_deg = 9.0;
+  for (std::size_t c = 0; c < C; ++c) {
+    h.channel_gains_db.push_back(0.1 * static_cast<double>(c));
+    h.channel_phases_deg.push_back(-3.0 * static_cast<double>(c));
+  }
+  const DeviceDraw d = resolve_device(cfg, h, 77);
+  ASSERT_EQ(d.channel_gains_db.size(), C);
+  ASSERT_EQ(d.seed, 77u);
+  AdcCube cube(C, cfg.waveform.chirp_loops_per_frame, cfg.waveform.samples_per_chirp, cfloat(1e-5f, 0.0f));
+  apply_hardware(cube, cfg, h, 1, 77);
+  // Float output of a double computation: a few ulps relative.
+  constexpr double kRelTol = 1e-5;
+  const double scale = 1e-5 * volts_to_counts(cfg);
+  double spread = 0;
+  for (std::size_t c = 0; c < C; ++c) {
+    const std::complex<double> v(cube(c, 3, 5).real(), cube(c, 3, 5).imag());
+    EXPECT_NEAR(20 * std::log10(std::abs(v) / scale), d.channel_gains_db[c], kRelTol * 20) << c;
+    EXPECT_NEAR(std::arg(v) / kDeg, d.channel_phases_deg[c], kRelTol * 360) << c;
+    spread = std::max(spread, std::abs(d.channel_gains_db[c] - 0.1 * static_cast<double>(c)));
+  }
+  EXPECT_GT(spread, 0.1);  // the random part is there too
+  HardwareOptions short_list;
+  short_list.channel_gains_db = {1.0};
+  EXPECT_THROW(resolve_device(cfg, short_list, 1), Error);
+}
+
 }  // namespace
 }  // namespace r2s2::sim

@@ -135,6 +135,7 @@ void read_data(ObjectReader r, DataConfig& d) {
   d.remove_dc = r.get_or<bool>("remove_dc", d.remove_dc);
   d.remove_static_clutter = r.get_or<bool>("remove_static_clutter", d.remove_static_clutter);
   d.compensate_tdm = r.get_or<bool>("compensate_tdm", d.compensate_tdm);
+  d.disambiguate_tdm = r.get_or<bool>("disambiguate_tdm", d.disambiguate_tdm);
   const std::string norm = r.get_or<std::string>("normalization", normalization_name(d.normalization));
   if (norm == "input_rms") d.normalization = NormalizationMode::InputRms;
   else if (norm == "fixed") d.normalization = NormalizationMode::Fixed;
@@ -222,6 +223,7 @@ std::string train_config_to_json(const TrainConfig& c) {
             {"remove_dc", c.data.remove_dc},
             {"remove_static_clutter", c.data.remove_static_clutter},
             {"compensate_tdm", c.data.compensate_tdm},
+            {"disambiguate_tdm", c.data.disambiguate_tdm},
             {"normalization", normalization_name(c.data.normalization)},
             {"max_train_frames", c.data.max_train_frames},
             {"max_val_frames", c.data.max_val_frames},

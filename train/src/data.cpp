@@ -16,6 +16,7 @@ RangeDopplerOptions range_doppler_options(const DataConfig& data) {
   o.remove_dc = data.remove_dc;
   o.remove_static_clutter = data.remove_static_clutter;
   o.compensate_tdm = data.compensate_tdm;
+  o.disambiguate_tdm = data.disambiguate_tdm;
   o.threads = 1;
   return o;
 }

@@ -19,7 +19,8 @@ struct Detection {
   double azimuth_deg = 0.0;   // deg, positive toward +X (right)
   double x_m = 0.0;           // m, R sin(az): right
   double y_m = 0.0;           // m, R cos(az): forward (along the boresight)
-  double velocity_mps = 0.0;  // m/s, radial velocity of the bin, positive receding
+  double velocity_mps = 0.0;  // m/s, radial velocity, positive receding: the bin's, plus 2 v_max doppler_alias
+  int doppler_alias = 0;      // Doppler spans (2 v_max each) added by TDM disambiguation (tdm.h); 0 without it
   double snr_db = 0.0;        // dB, cell power / CFAR noise estimate (both summed over channels); +inf if noise is 0
   double power_db = 0.0;      // dB, cell power summed over channels (cube units squared)
 };
@@ -45,7 +46,8 @@ Array2<std::uint8_t> local_peak_mask(const Array2<float>& power, const Array2<st
 std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarConfig& config,
                                       const AngleEstimator& estimator, const DetectionOptions& options);
 
-// JSON array of objects {range_bin, doppler_bin, range_m, azimuth_deg, x_m, y_m, velocity_mps, snr_db, power_db}.
+// JSON array of objects {range_bin, doppler_bin, range_m, azimuth_deg, x_m, y_m, velocity_mps, doppler_alias,
+// snr_db, power_db}.
 std::string detections_to_json(const std::vector<Detection>& detections);
 
 }  // namespace r2s2

@@ -14,7 +14,7 @@
 namespace r2s2 {
 
 struct ProcessOptions {
-  RangeDopplerOptions range_doppler;             // windows, DC/clutter removal, TDM compensation
+  RangeDopplerOptions range_doppler;             // windows, DC/clutter removal, TDM compensation and disambiguation
   BeamformerKind beamformer = BeamformerKind::Fft;  // range-azimuth map and detection angles; default FFT
   BeamformOptions beamform;                      // azimuth bins, channel window, subspace options
   DetectionOptions detection;                    // CFAR kind and geometry, peak grouping
@@ -24,10 +24,11 @@ struct ProcessOptions {
 
 struct ProcessedFrame {
   RangeDopplerCube range_doppler;          // (virtual channel, range, Doppler)
+  TdmDisambiguationSummary tdm;            // per-cell Doppler-alias hypotheses (applied = false when off or 1 Tx)
   Array2<float> range_doppler_power;       // (range, Doppler), summed over channels
   RangeAzimuthMap range_azimuth;           // (range, azimuth bin)
   std::vector<double> azimuth_axis_rad;    // azimuth of each column of range_azimuth
-  std::vector<Detection> detections;
+  std::vector<Detection> detections;       // velocities disambiguated when tdm.applied
   BevImage bev;
 };
 

@@ -4,6 +4,7 @@
 
 #include "r2s2/core/array.h"
 #include "r2s2/core/radar_config.h"
+#include "r2s2/core/tdm.h"
 #include "r2s2/core/window.h"
 
 namespace r2s2 {
@@ -14,6 +15,9 @@ struct RangeDopplerOptions {
   bool remove_dc = false;              // subtract each chirp's mean sample (ADC DC offset); default off
   bool remove_static_clutter = false;  // subtract the mean over chirps per range bin (zero-Doppler notch); default off
   bool compensate_tdm = true;          // undo the Doppler phase between TDM transmitters; default on
+  bool disambiguate_tdm = true;        // after compensation, remove each cell's Doppler-alias phase between TDM
+                                       // slots (tdm.h); needs compensate_tdm; no-op for 1 Tx; default on
+  TdmDisambiguationOptions disambiguation;  // its gate and FFT length; its threads come from `threads` below
   int threads = 0;                     // worker threads; 0 = all cores
 };
 
@@ -27,8 +31,9 @@ class RangeDopplerProcessor {
   RangeDopplerProcessor& operator=(const RangeDopplerProcessor&) = delete;
 
   // adc: (virtual channels, chirps per channel, samples); throws r2s2::Error naming both shapes on mismatch.
-  RangeDopplerCube process(const AdcCube& adc) const;
-  void process_into(const AdcCube& adc, RangeDopplerCube& out) const;
+  // `tdm`, when given, receives the disambiguation's per-cell hypotheses (applied = false when it did not run).
+  RangeDopplerCube process(const AdcCube& adc, TdmDisambiguationSummary* tdm = nullptr) const;
+  void process_into(const AdcCube& adc, RangeDopplerCube& out, TdmDisambiguationSummary* tdm = nullptr) const;
 
   const RadarConfig& config() const;
   const RangeDopplerOptions& options() const;
@@ -41,7 +46,8 @@ class RangeDopplerProcessor {
 };
 
 // Multiplies each virtual channel by exp(-j 2 pi f_D slot T_chirp) per Doppler bin, so a moving target's
-// phase across transmitters matches a simultaneous MIMO capture. Valid for unaliased velocities.
+// phase across transmitters matches a simultaneous MIMO capture. Valid for unaliased velocities (disambiguate_tdm
+// handles the rest). RangeDopplerProcessor does this itself (compensate_tdm); this is for cubes made elsewhere.
 void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config);
 
 // Reorders a TDM chirp stream, laid out (chirp in firing order = loop * tx_count + slot, rx, sample),

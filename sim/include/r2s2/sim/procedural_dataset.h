@@ -30,6 +30,14 @@ struct DatasetProgress {
   double eta_s = 0;
 };
 
+// How the simulated device's per-channel gain and phase errors are drawn.
+enum class DeviceErrors {
+  PerDataset,  // "per-dataset": one draw from the dataset seed, shared by every scene and frame (one radar)
+  PerScene     // "per-scene": each scene's own draw (its hardware extras), for robustness studies
+};
+std::string device_errors_name(DeviceErrors mode);         // "per-dataset", "per-scene"
+DeviceErrors parse_device_errors(const std::string& name);  // throws r2s2::Error on anything else
+
 struct ProceduralDatasetJob {
   std::vector<SceneKind> kinds{SceneKind::Urban, SceneKind::Highway};  // cycled over the scenes
   int scenes = 1;                   // K scenes
@@ -41,6 +49,7 @@ struct ProceduralDatasetJob {
   double frame_rate_hz = 0;         // Hz; 0 = 1 / radar frame_period_s, or 10 Hz when that is 0
   double validation_fraction = 0.2; // share of scenes in the validation split (at least one when K >= 2)
   ProceduralSceneOptions scene;     // template for every scene; kind, seed and duration are set per scene
+  DeviceErrors device_errors = DeviceErrors::PerDataset;  // default: one device per dataset
   int shard_index = 0;              // frames with dataset index % shard_count == shard_index
   int shard_count = 1;
   int threads = 0;                  // 0 = all cores
@@ -59,6 +68,13 @@ struct ProceduralDatasetSummary {
 // Which scenes go to validation: round(K * fraction) of them (at least one when K >= 2 and fraction > 0),
 // chosen by a hash of (seed, scene index); independent of the shard.
 std::vector<bool> validation_scene_mask(int scenes, double validation_fraction, std::uint64_t seed);
+
+// The dataset's one device (DeviceErrors::PerDataset). Explicit options.hardware.channel_gains_db /
+// channel_phases_deg (r2s2 fit-hardware) are the device as given. Otherwise the two standard deviations are
+// drawn once, uniformly from the scene ranges' channel_gain_error_db / channel_phase_error_deg when
+// options.scene_hardware is on (else options.hardware's, when channel_errors is on; else no errors), and
+// the per-channel values from them as resolve_device does, all from device_seed(job.seed).
+DeviceDraw dataset_device(const ProceduralDatasetJob& job);
 
 // Generates (or reuses) the scenes this shard needs and simulates its frames. A rerun skips finished
 // frames; a scene file that differs from what the seed gives is an error (settings changed).

@@ -22,6 +22,10 @@ struct SimOptions {
   // Use the hardware draws a scene generator stored in asset.extras.r2s2.hardware (noise figure, phase noise,
   // channel errors, I/Q imbalance, DC offset, leakage) in place of the hardware options above; default on.
   bool scene_hardware = true;
+  // With scene_hardware: also take the scene's per-channel gain/phase error draws (channel_gain_error_db,
+  // channel_phase_error_deg, channel_error_seed). `r2s2 dataset` turns it off to give every scene the
+  // dataset's one device (hardware.channel_gains_db / channel_phases_deg); default on.
+  bool scene_channel_errors = true;
   // dB, the synthesis truncation error stays this far below the thermal noise even after coherent integration
   // over samples, chirps and virtual channels (SynthesisOptions::absolute_tolerance_v is set from it); default 10.
   double noise_margin_db = 10.0;

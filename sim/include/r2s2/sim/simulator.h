@@ -18,6 +18,8 @@ namespace r2s2::sim {
 // Seed of one frame: a hash of the dataset seed and the frame's dataset index, so any shard on any machine
 // simulates the same frame identically.
 std::uint64_t frame_seed(std::uint64_t dataset_seed, int frame_index);
+// Seed of the simulated device (DC offsets, leakage phases, drawn channel errors): a hash of the dataset seed.
+std::uint64_t device_seed(std::uint64_t dataset_seed);
 
 struct FrameResult {
   AdcCube adc;                 // ADC counts, the dataset frame
@@ -41,6 +43,7 @@ class FrameSimulator {
   FrameResult simulate(int frame_index, double time_s, int threads = 0);
   CameraImage render_camera(double time_s, int threads = 0);
   const HardwareOptions& hardware() const;  // after the scene's draws were applied
+  DeviceDraw device() const;                // the per-channel errors every frame of this simulator gets
   const SimOptions& options() const;
 
  private:

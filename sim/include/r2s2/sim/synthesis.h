@@ -66,6 +66,20 @@ struct HardwareOptions {
   std::vector<double> channel_phases_deg;
 };
 
+// One device's fixed per-virtual-channel gain and phase errors, as apply_hardware applies them to every frame.
+struct DeviceDraw {
+  std::uint64_t seed = 0;                  // device seed: drives these errors (when drawn), DC offsets, leakage phases
+  std::vector<double> channel_gains_db;    // dB, one per virtual channel (cube order)
+  std::vector<double> channel_phases_deg;  // deg, one per virtual channel
+};
+
+// The per-channel errors apply_hardware applies for `options` and `device_seed`: the channel_errors draw
+// (independent Gaussians of standard deviation channel_gain_error_db / channel_phase_error_deg from counter
+// streams keyed by (device_seed, channel)) plus the explicit channel_gains_db / channel_phases_deg.
+DeviceDraw resolve_device(const RadarConfig& radar, const HardwareOptions& options, std::uint64_t device_seed);
+// {"seed": N, "channel_gains_db": [...], "channel_phases_deg": [...]} (dataset manifests, provenance.device).
+std::string device_draw_json(const DeviceDraw& device);
+
 // Applies the hardware model in place to a synthesize() cube in antenna-port volts and returns ADC counts
 // (a real cube's analytic signal is rebuilt by a Hilbert transform where phase noise needs it). `frame_seed` drives the noise of this frame; `device_seed` the fixed imperfections
 // (DC offsets, channel errors), which stay the same across the frames of a dataset like one real device.

@@ -68,6 +68,8 @@ struct DataConfig {
   bool remove_dc = false;               // subtract each chirp's mean before the range FFT; default off
   bool remove_static_clutter = false;   // subtract the mean over chirps per range bin; default off
   bool compensate_tdm = true;           // undo the TDM Doppler phase between transmitters; default on
+  bool disambiguate_tdm = true;         // per cell, remove the TDM Doppler-alias phase (core tdm.h); needs
+                                        // compensate_tdm; no-op for 1 Tx; default on
   NormalizationMode normalization = NormalizationMode::InputRms;
   double normalization_scale = 0.0;     // fixed mode: divisor of RD values; 0 = estimate on training frames
   int max_train_frames = 0;             // use at most this many training frames (seeded subset); 0 = all

@@ -1,0 +1,214 @@
+#include "r2s2/core/tdm.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "r2s2/core/error.h"
+#include "r2s2/core/fft.h"
+#include "r2s2/core/parallel.h"
+
+namespace r2s2 {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kLn2 = 0.69314718055994530942;
+// Cells per batched FFT call: one fixed shape, so one cached plan serves every row.
+constexpr int kBatch = 16;
+
+int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+}  // namespace
+
+double median_noise_power(const RangeDopplerCube& rd) {
+  if (rd.empty()) return 0.0;
+  std::vector<float> p(rd.size());
+  for (std::size_t i = 0; i < rd.size(); ++i) p[i] = std::norm(rd.data()[i]);
+  const std::size_t mid = p.size() / 2;
+  std::nth_element(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(mid), p.end());
+  return static_cast<double>(p[mid]) / kLn2;
+}
+
+TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& config,
+                                          const TdmDisambiguationOptions& options) {
+  const int N = config.num_tx_in_order();
+  const std::size_t C = static_cast<std::size_t>(config.num_virtual_channels());
+  if (rd.dim(0) != C)
+    throw Error("TDM disambiguation: cube has " + std::to_string(rd.dim(0)) + " channels but radar '" + config.name +
+                "' has " + std::to_string(C));
+  if (!std::isfinite(options.gate_db)) throw Error("TDM disambiguation: gate_db must be finite");
+  if (options.fft_bins < 1) throw Error("TDM disambiguation: fft_bins must be at least 1");
+  if (options.threads < 0) throw Error("TDM disambiguation: threads must be >= 0");
+  TdmDisambiguationSummary s;
+  s.tx_count = N;
+  if (N < 2) return s;
+
+  const std::vector<VirtualChannel> va = config.virtual_array();
+  const UniformLine ula = config.azimuth_ula();
+  const std::size_t L = ula.channels.size();
+  std::vector<int> ula_slot(L);
+  for (std::size_t n = 0; n < L; ++n) ula_slot[n] = va[static_cast<std::size_t>(ula.channels[n])].tdm_slot;
+  // Hypotheses whose ULA phases differ from a lower one's by a constant only cannot be told apart: skip them.
+  std::vector<char> testable(static_cast<std::size_t>(N), 1);
+  for (int h = 1; h < N; ++h)
+    for (int g = 0; g < h && testable[static_cast<std::size_t>(h)]; ++g) {
+      bool same = true;
+      const int ref = ((h - g) * ula_slot[0]) % N;
+      for (std::size_t n = 1; n < L && same; ++n) same = ((h - g) * ula_slot[n]) % N == ref;
+      if (same) testable[static_cast<std::size_t>(h)] = 0;
+    }
+  if (std::count(testable.begin() + 1, testable.end(), 1) == 0) return s;
+  s.applied = true;
+
+  const std::size_t R = rd.dim(1), D = rd.dim(2);
+  s.hypothesis = Array2<std::uint8_t>(R, D, 0);
+  s.noise_power = median_noise_power(rd);
+  const double gate = s.noise_power * std::pow(10.0, options.gate_db / 10.0);
+  // rot[h][slot] = exp(-j 2 pi h slot / N): removes hypothesis h.
+  std::vector<std::vector<cfloat>> rot(static_cast<std::size_t>(N), std::vector<cfloat>(static_cast<std::size_t>(N)));
+  for (int h = 0; h < N; ++h)
+    for (int sl = 0; sl < N; ++sl)
+      rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(sl)] =
+          std::polar(1.0f, static_cast<float>(-2.0 * kPi * ((h * sl) % N) / N));
+  const int P = std::max(options.fft_bins, static_cast<int>(L));
+
+  std::vector<std::size_t> decided(R, 0), nonzero(R, 0);
+  parallel_for(R, options.threads, [&](std::size_t r0, std::size_t r1) {
+    std::vector<cfloat, AlignedAllocator<cfloat>> buf(static_cast<std::size_t>(kBatch) * P);
+    std::vector<int> cells;
+    std::vector<float> best(kBatch);
+    std::vector<int> best_h(kBatch);
+    FftLayout lay;
+    lay.n = P;
+    lay.howmany = kBatch;
+    lay.in_dist = lay.out_dist = P;
+    for (std::size_t r = r0; r < r1; ++r) {
+      cells.clear();
+      for (std::size_t d = 0; d < D; ++d) {
+        double p = 0;
+        for (std::size_t c = 0; c < C; ++c) p += std::norm(rd(c, r, d));
+        if (p / static_cast<double>(C) > gate) cells.push_back(static_cast<int>(d));
+      }
+      for (std::size_t b0 = 0; b0 < cells.size(); b0 += kBatch) {
+        const std::size_t nb = std::min<std::size_t>(kBatch, cells.size() - b0);
+        std::fill(best.begin(), best.end(), -1.0f);
+        std::fill(best_h.begin(), best_h.end(), 0);
+        for (int h = 0; h < N; ++h) {
+          if (!testable[static_cast<std::size_t>(h)]) continue;
+          std::fill(buf.begin(), buf.end(), cfloat(0, 0));
+          for (std::size_t i = 0; i < nb; ++i)
+            for (std::size_t n = 0; n < L; ++n)
+              buf[i * P + n] = rd(static_cast<std::size_t>(ula.channels[n]), r, static_cast<std::size_t>(cells[b0 + i])) *
+                               rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(ula_slot[n])];
+          fft_c2c(buf.data(), buf.data(), lay);
+          for (std::size_t i = 0; i < nb; ++i) {
+            float peak = 0;
+            for (int k = 0; k < P; ++k) peak = std::max(peak, std::norm(buf[i * P + static_cast<std::size_t>(k)]));
+            if (peak > best[i]) best[i] = peak, best_h[i] = h;  // strict: ties keep the lower hypothesis
+          }
+        }
+        for (std::size_t i = 0; i < nb; ++i) {
+          const int h = best_h[i];
+          const std::size_t d = static_cast<std::size_t>(cells[b0 + i]);
+          s.hypothesis(r, d) = static_cast<std::uint8_t>(h);
+          ++decided[r];
+          if (h == 0) continue;
+          ++nonzero[r];
+          for (std::size_t c = 0; c < C; ++c) rd(c, r, d) *= rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(va[c].tdm_slot)];
+        }
+      }
+    }
+  });
+  for (std::size_t r = 0; r < R; ++r) {
+    s.decided_cells += decided[r];
+    s.nonzero_cells += nonzero[r];
+  }
+  return s;
+}
+
+int tdm_doppler_alias(const RadarConfig& config, int doppler_bin, int hypothesis) {
+  const int N = config.num_tx_in_order(), D = config.waveform.chirp_loops_per_frame;
+  if (hypothesis < 0 || hypothesis >= std::max(N, 1))
+    throw Error("TDM alias: hypothesis " + std::to_string(hypothesis) + " is outside 0.." + std::to_string(N - 1));
+  // In units of the Doppler span 2 v_max: the bin sits at a in [-1/2, 1/2); pick k = h - N m with
+  // a + k in [-N/2, N/2). In integers: a D = bin - D/2 (RadarConfig::velocity_of_bin).
+  const int twice_aD = 2 * (doppler_bin - D / 2);
+  const int m = floor_div(twice_aD + 2 * hypothesis * D + N * D, 2 * N * D);
+  return hypothesis - N * m;
+}
+
+double tdm_velocity_mps(const RadarConfig& config, int doppler_bin, int hypothesis) {
+  return config.velocity_of_bin(doppler_bin) +
+         2.0 * config.max_velocity_mps() * tdm_doppler_alias(config, doppler_bin, hypothesis);
+}
+
+void apply_tdm_velocities(std::vector<Detection>& detections, const Array2<std::uint8_t>& hypothesis,
+                          const RadarConfig& config) {
+  for (Detection& d : detections) {
+    if (d.range_bin < 0 || d.doppler_bin < 0 || static_cast<std::size_t>(d.range_bin) >= hypothesis.rows() ||
+        static_cast<std::size_t>(d.doppler_bin) >= hypothesis.cols())
+      throw Error("TDM velocities: detection cell (" + std::to_string(d.range_bin) + ", " +
+                  std::to_string(d.doppler_bin) + ") lies outside the hypothesis map");
+    const int h = hypothesis(static_cast<std::size_t>(d.range_bin), static_cast<std::size_t>(d.doppler_bin));
+    d.doppler_alias = tdm_doppler_alias(config, d.doppler_bin, h);
+    d.velocity_mps = tdm_velocity_mps(config, d.doppler_bin, h);
+  }
+}
+
+double TdmAliasStats::share() const {
+  return signal_cells ? static_cast<double>(nonzero_cells) / static_cast<double>(signal_cells)
+                      : std::numeric_limits<double>::quiet_NaN();
+}
+
+void TdmAliasStats::add(const TdmAliasStats& o) {
+  if (o.signal_threshold_db != signal_threshold_db)
+    throw Error("TDM alias stats: cannot add counts made with signal thresholds " + std::to_string(signal_threshold_db) +
+                " and " + std::to_string(o.signal_threshold_db) + " dB");
+  frames += o.frames;
+  cells += o.cells;
+  signal_cells += o.signal_cells;
+  nonzero_cells += o.nonzero_cells;
+}
+
+TdmAliasStats tdm_alias_stats(const RangeDopplerCube& rd, const Array2<std::uint8_t>& hypothesis,
+                              double signal_threshold_db) {
+  if (!std::isfinite(signal_threshold_db)) throw Error("TDM alias stats: signal threshold must be finite");
+  const std::size_t C = rd.dim(0), R = rd.dim(1), D = rd.dim(2);
+  if (hypothesis.size() != 0 && (hypothesis.rows() != R || hypothesis.cols() != D))
+    throw Error("TDM alias stats: hypothesis map (" + std::to_string(hypothesis.rows()) + ", " +
+                std::to_string(hypothesis.cols()) + ") does not match the cube's (" + std::to_string(R) + ", " +
+                std::to_string(D) + ") cells");
+  TdmAliasStats st;
+  st.signal_threshold_db = signal_threshold_db;
+  st.frames = 1;
+  st.cells = R * D;
+  const double threshold = median_noise_power(rd) * std::pow(10.0, signal_threshold_db / 10.0);
+  for (std::size_t r = 0; r < R; ++r)
+    for (std::size_t d = 0; d < D; ++d) {
+      double p = 0;
+      for (std::size_t c = 0; c < C; ++c) p += std::norm(rd(c, r, d));
+      if (!(p / static_cast<double>(C) > threshold)) continue;
+      ++st.signal_cells;
+      if (hypothesis.size() != 0 && hypothesis(r, d) != 0) ++st.nonzero_cells;
+    }
+  return st;
+}
+
+std::string tdm_alias_stats_to_json(const TdmAliasStats& s) {
+  nlohmann::ordered_json j;
+  j["frames"] = s.frames;
+  j["cells"] = s.cells;
+  j["signal_cells"] = s.signal_cells;
+  j["nonzero_cells"] = s.nonzero_cells;
+  j["signal_threshold_db"] = s.signal_threshold_db;
+  const double share = s.share();
+  j["nonzero_share"] = std::isfinite(share) ? nlohmann::ordered_json(share) : nlohmann::ordered_json(nullptr);
+  return j.dump(2) + "\n";
+}
+
+}  // namespace r2s2
