@@ -28,13 +28,13 @@ struct DemoArgs {
 // The main job's scale: default (under 10 minutes on 2 cores) and --quick (the report test).
 struct DemoScale {
   int scenes, frames_per_scene, epochs, batch_size, trials;
-  double min_sep_deg, max_sep_deg, step_deg;
+  double min_sep_deg, max_sep_deg, coarse_step_deg, precision_deg;  // resolution search (core/resolution.h)
   std::vector<double> snr_db;
 };
 
 DemoScale scale_for(bool quick) {
-  if (quick) return {2, 2, 1, 16, 3, 6.0, 60.0, 12.0, {30.0}};
-  return {24, 8, 20, 8, 20, 1.5, 60.0, 1.5, {30.0}};
+  if (quick) return {2, 2, 1, 16, 3, 6.0, 60.0, 18.0, 6.0, {30.0}};
+  return {24, 8, 20, 8, 100, 1.0, 60.0, 5.0, 0.5, {30.0}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -169,27 +169,40 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   ro.trials = sc.trials;
   ro.min_separation_deg = sc.min_sep_deg;
   ro.max_separation_deg = sc.max_sep_deg;
-  ro.step_deg = sc.step_deg;
+  ro.coarse_step_deg = sc.coarse_step_deg;
+  ro.precision_deg = sc.precision_deg;
   ro.threads = threads;
+  ro.device = load_device_errors(job.out_dir, radar);  // the training-like condition uses the dataset's device
   const std::vector<bool> known = model.default_known();
   for (int c = 0; c < static_cast<int>(known.size()); ++c)
     if (known[c]) ro.input_channels.push_back(c);
   const ResolutionSummary rs = measure_angular_resolution(radar, ro, model.completer(), "model");
   write_resolution_outputs(a.out + "/resolution", rs);
   timings.push_back({"resolution study", fmt(seconds_since(t0), 1)});
-  report.heading("Angular resolution (two equal reflectors, resolved in >= 90% of trials)");
+  report.heading("Angular resolution (two reflectors, resolved in >= 90% of trials)");
   std::vector<std::vector<std::string>> res_rows;
-  for (std::size_t m = 0; m < rs.methods.size(); ++m)
-    res_rows.push_back({rs.methods[m], rs.min_separation_deg[m] > 0 ? fmt(rs.min_separation_deg[m], 1) : "not resolved"});
-  report.table({"method", "min separation (deg)"}, res_rows,
-               "SNR " + fmt(rs.reference_snr_db, 0) + " dB, " + std::to_string(sc.trials) + " trials per separation");
-  std::vector<std::string> plots, plot_caps;
-  for (double snr : sc.snr_db) {
-    char name[64];
-    std::snprintf(name, sizeof name, "resolution/resolution_snr%gdB.png", snr);
-    plots.push_back(name);
-    plot_caps.push_back("resolved probability, SNR " + fmt(snr, 0) + " dB");
+  for (std::size_t m = 0; m < rs.methods.size(); ++m) {
+    std::vector<std::string> row = {rs.methods[m]};
+    for (const auto& cond : rs.conditions)
+      row.push_back(cond.min_separation_deg[m] > 0 ? fmt(cond.min_separation_deg[m], 1) : "not resolved");
+    res_rows.push_back(row);
   }
+  std::vector<std::string> res_head = {"method"};
+  std::string res_caption = "SNR " + fmt(rs.reference_snr_db, 0) + " dB, " + std::to_string(sc.trials) +
+                            " trials per separation, min separation in deg.";
+  for (const auto& cond : rs.conditions) {
+    res_head.push_back(cond.name);
+    res_caption += " " + cond.name + ": " + cond.description + ".";
+  }
+  report.table(res_head, res_rows, res_caption);
+  std::vector<std::string> plots, plot_caps;
+  for (const auto& cond : rs.conditions)
+    for (double snr : sc.snr_db) {
+      char name[96];
+      std::snprintf(name, sizeof name, "resolution/resolution_%s_snr%gdB.png", cond.name.c_str(), snr);
+      plots.push_back(name);
+      plot_caps.push_back("resolved probability (Wilson 95% bars), " + cond.name + ", SNR " + fmt(snr, 0) + " dB");
+    }
   report.images(plots, plot_caps);
 }
 

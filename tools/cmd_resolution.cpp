@@ -1,8 +1,12 @@
-// `r2s2 resolution`: measured angular resolution of a trained model against FFT, Burg and MUSIC baselines.
+// `r2s2 resolution`: measured angular resolution of a trained model against FFT, Burg and MUSIC baselines,
+// in the ideal and the training-like condition (core/resolution.h).
+#include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "command.h"
+#include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/resolution.h"
 #include "r2s2/train/reconstructor.h"
@@ -11,10 +15,10 @@ namespace r2s2::tools {
 namespace {
 
 struct ResolutionArgs {
-  std::string model, radar, out, snr = "10,20,30";
-  int trials = 50, threads = 0;
-  double min_sep = 0.5, max_sep = 70, step = 0.5;
-  std::uint64_t seed = 1;
+  std::string model, radar, data, out, snr = "10,20,30", gains, phases, model_cube;
+  ResolutionOptions o;
+  bool ideal_only = false;
+  int threads = 0;
 };
 
 std::vector<double> parse_list(const std::string& text, const std::string& what) {
@@ -34,44 +38,107 @@ std::vector<double> parse_list(const std::string& text, const std::string& what)
   return out;
 }
 
+std::string deg_text(double v) {
+  if (v < 0) return "not resolved in sweep";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f deg", v);
+  return buf;
+}
+
 void add_resolution(CLI::App& app) {
   auto a = std::make_shared<ResolutionArgs>();
-  auto* cmd = app.add_subcommand("resolution", "Two-target angular resolution: input FFT, full FFT, model, Burg, MUSIC");
-  cmd->add_option("--model", a->model, "Trained checkpoint (superres task)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--radar", a->radar, "Radar config JSON (its ULA must match the model's)")->required()->check(CLI::ExistingFile);
+  ResolutionOptions& opt = a->o;
+  auto* cmd = app.add_subcommand("resolution",
+                                 "Two-target angular resolution (ideal and training-like): input FFT, full FFT, Burg, MUSIC, model");
+  cmd->add_option("--model", a->model, "Trained checkpoint (superres task); without it only the baselines run")->check(CLI::ExistingFile);
+  cmd->add_option("--radar", a->radar, "Radar config JSON (default: the dataset's, else the model's training radar)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--data", a->data, "Dataset whose manifest's provenance.device channel errors the training-like condition uses")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", a->out, "Output directory: resolution.json and plots")->required();
   cmd->add_option("--snr-db", a->snr, "Comma-separated per-channel cell SNRs in dB")->capture_default_str();
-  cmd->add_option("--trials", a->trials, "Trials per SNR and separation")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--min-separation-deg", a->min_sep, "Sweep start")->capture_default_str();
-  cmd->add_option("--max-separation-deg", a->max_sep, "Sweep end")->capture_default_str();
-  cmd->add_option("--step-deg", a->step, "Sweep step")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Seed of phases, pair centres and noise")->capture_default_str();
+  cmd->add_option("--trials", opt.trials, "Trials per condition, SNR and separation")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--min-separation-deg", opt.min_separation_deg, "Sweep start")->capture_default_str();
+  cmd->add_option("--max-separation-deg", opt.max_separation_deg, "Sweep end")->capture_default_str();
+  cmd->add_option("--coarse-step-deg", opt.coarse_step_deg, "Coarse grid step before bisection")->capture_default_str();
+  cmd->add_option("--precision-deg", opt.precision_deg, "Bisection stops at this bracket width")->capture_default_str();
+  cmd->add_option("--weaker-target-db", opt.weaker_target_db, "Training-like: second target this much weaker")->capture_default_str();
+  cmd->add_option("--gains-db", a->gains, "Training-like: per virtual channel gains in dB (comma-separated; overrides --data)");
+  cmd->add_option("--phases-deg", a->phases, "Training-like: per virtual channel phases in deg (comma-separated; overrides --data)");
+  cmd->add_flag("--ideal-only", a->ideal_only, "Skip the training-like condition");
+  cmd->add_option("--model-cube", a->model_cube,
+                  "Range,Doppler bins of the cubes given to the model (0,0 = whole map; default: chosen on probe trials)");
+  cmd->add_option("--window-tolerance", opt.window_tolerance,
+                  "Largest relative change of the completed target cell a chosen model window may cause")
+      ->capture_default_str();
+  cmd->add_option("--seed", opt.seed, "Seed of phases, pair centres, velocities and noise")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads (0 = all cores)")->capture_default_str();
   cmd->callback([a] {
-    RadarConfig radar = load_radar_config(a->radar);
+    ResolutionOptions o = a->o;
     const int threads = resolve_threads(a->threads);
-    train::Reconstructor model(a->model, threads);
-    if (model.ula_channels() != static_cast<int>(radar.azimuth_ula().channels.size()))
-      throw Error(a->model + ": model completes a " + std::to_string(model.ula_channels()) + "-channel ULA but " +
-                  a->radar + " has " + std::to_string(radar.azimuth_ula().channels.size()));
-    ResolutionOptions o;
+    std::unique_ptr<train::Reconstructor> model;
+    if (!a->model.empty()) model = std::make_unique<train::Reconstructor>(a->model, threads);
+    RadarConfig radar;
+    if (!a->radar.empty())
+      radar = load_radar_config(a->radar);
+    else if (!a->data.empty())
+      radar = load_dataset_manifest(a->data).radar;
+    else if (model)
+      radar = model->radar();
+    else
+      throw Error("resolution: give --radar, --data or --model (the radar comes from one of them)");
     o.snr_db = parse_list(a->snr, "--snr-db");
-    o.trials = a->trials;
-    o.min_separation_deg = a->min_sep;
-    o.max_separation_deg = a->max_sep;
-    o.step_deg = a->step;
-    o.seed = a->seed;
     o.threads = threads;
-    const std::vector<bool> known = model.default_known();
-    for (int c = 0; c < static_cast<int>(known.size()); ++c)
-      if (known[c]) o.input_channels.push_back(c);
-    ResolutionSummary s = measure_angular_resolution(radar, o, model.completer(), "model");
+    o.training_like = !a->ideal_only;
+    if (!a->data.empty()) o.device = load_device_errors(a->data, radar);
+    if (!a->gains.empty() || !a->phases.empty()) {
+      o.device = DeviceErrors{};
+      if (!a->gains.empty()) o.device.channel_gains_db = parse_list(a->gains, "--gains-db");
+      if (!a->phases.empty()) o.device.channel_phases_deg = parse_list(a->phases, "--phases-deg");
+      o.device.source = "--gains-db/--phases-deg";
+    }
+    if (o.training_like && o.device.channel_gains_db.empty() && o.device.channel_phases_deg.empty())
+      std::cout << "note: no device errors (" << (a->data.empty() ? std::string("no --data given") : o.device.source)
+                << "); the training-like condition uses the ideal array\n";
+    ChannelCompleter completer;
+    if (model) {
+      if (model->ula_channels() != static_cast<int>(radar.azimuth_ula().channels.size()))
+        throw Error(a->model + ": model completes a " + std::to_string(model->ula_channels()) + "-channel ULA but radar '" +
+                    radar.name + "' has " + std::to_string(radar.azimuth_ula().channels.size()));
+      const std::vector<bool> known = model->default_known();
+      for (int c = 0; c < static_cast<int>(known.size()); ++c)
+        if (known[c]) o.input_channels.push_back(c);
+      completer = model->completer();
+      if (!a->model_cube.empty()) {
+        const std::vector<double> rd = parse_list(a->model_cube, "--model-cube");
+        if (rd.size() != 2 || rd[0] < 0 || rd[1] < 0 || rd[0] != static_cast<int>(rd[0]) || rd[1] != static_cast<int>(rd[1]))
+          throw Error("--model-cube: give two non-negative whole bin counts, e.g. 32,48");
+        completer = model->completer(static_cast<int>(rd[0]), static_cast<int>(rd[1]));
+      }
+    }
+    ResolutionSummary s = measure_angular_resolution(radar, o, completer, "model");
     write_resolution_outputs(a->out, s);
-    std::cout << "resolution (min separation resolved in >= 90% of trials at " << s.reference_snr_db << " dB):\n";
-    for (std::size_t m = 0; m < s.methods.size(); ++m)
-      std::cout << "  " << s.methods[m] << ": "
-                << (s.min_separation_deg[m] > 0 ? std::to_string(s.min_separation_deg[m]) + " deg" : "not resolved in sweep") << "\n";
-    std::cout << "wrote " << a->out << "/resolution.json\n";
+    for (const auto& cond : s.conditions) {
+      std::cout << "resolution, " << cond.name << " (" << cond.description << "):\n";
+      std::cout << "  min separation resolved in >= " << o.required_probability * 100 << "% of " << o.trials
+                << " trials, by SNR (dB):\n";
+      for (std::size_t m = 0; m < s.methods.size(); ++m) {
+        std::cout << "    " << s.methods[m] << ":";
+        for (double snr : o.snr_db) {
+          const ResolutionCurve* c = s.curve(cond.name, s.methods[m], snr);
+          std::cout << "  " << snr << " dB " << deg_text(c ? c->min_separation_deg : -1);
+        }
+        std::cout << "\n";
+      }
+    }
+    if (s.model_range_bins > 0) {
+      std::cout << "model cubes: " << s.model_range_bins << " range x " << s.model_doppler_bins << " Doppler bins";
+      if (s.model_window_deviation >= 0)
+        std::cout << " (largest change of the completed target cell against the whole map on the probes: "
+                  << s.model_window_deviation << ")";
+      std::cout << "\n";
+    }
+    std::printf("study took %.1f s; wrote %s/resolution.json\n", s.seconds, a->out.c_str());
   });
 }
 

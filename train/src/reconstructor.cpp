@@ -67,8 +67,11 @@ RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const Rada
   return extract_ula(p.process(adc), radar);
 }
 
-ChannelCompleter Reconstructor::completer() const {
-  return [this](std::vector<Array3<cfloat>>& cubes, const std::vector<bool>& known) {
+int Reconstructor::pooling_factor() const { return 1 << impl_->info.config.model.depth; }
+
+ChannelCompleter Reconstructor::completer(int range_bins, int doppler_bins) const {
+  ChannelCompleter c;
+  c.complete = [this](std::vector<Array3<cfloat>>& cubes, const std::vector<bool>& known) {
     // Batches of 16 frames: one forward pass each, bounded memory.
     constexpr std::size_t kBatch = 16;
     for (std::size_t i = 0; i < cubes.size(); i += kBatch) {
@@ -78,6 +81,13 @@ ChannelCompleter Reconstructor::completer() const {
       for (std::size_t j = 0; j < done.size(); ++j) cubes[i + j] = std::move(done[j]);
     }
   };
+  // The U-Net's instance norms and channel attention average over the whole map, so no window is exactly
+  // equivalent to the map; by default the study measures which window is close enough.
+  c.auto_window = range_bins < 0 || doppler_bins < 0;
+  c.range_bins = std::max(0, range_bins);
+  c.doppler_bins = std::max(0, doppler_bins);
+  c.size_multiple = pooling_factor();
+  return c;
 }
 
 RangeDopplerCube Reconstructor::reconstruct(const RangeDopplerCube& ula_rd, const std::vector<bool>& known) const {

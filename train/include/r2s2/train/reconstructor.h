@@ -38,9 +38,13 @@ class Reconstructor {
   // Several frames at once (one forward pass); all cubes must share a shape.
   std::vector<RangeDopplerCube> reconstruct(const std::vector<RangeDopplerCube>& ula_rd,
                                             const std::vector<std::vector<bool>>& known) const;
-  // This model as core's ChannelCompleter (measure_angular_resolution): cube completed in place. The
+  // This model as core's ChannelCompleter (measure_angular_resolution): cubes completed in place, 16 per
+  // forward pass. range_bins/doppler_bins: the window of the map the study hands over, 0 = the whole axis;
+  // -1 (default) = the study chooses it (auto_window, sides multiples of pooling_factor()). The
   // Reconstructor must outlive it.
-  ChannelCompleter completer() const;
+  ChannelCompleter completer(int range_bins = -1, int doppler_bins = -1) const;
+  // 2^depth: range and Doppler sizes that need no zero padding inside the U-Net.
+  int pooling_factor() const;
 
  private:
   struct Impl;
