@@ -18,6 +18,10 @@ TEST(TrainConfig, DefaultsAreThePapers) {
   EXPECT_EQ(c.task.kind, TaskKind::SuperResolution);
   EXPECT_EQ(c.task.input_count, 4);
   EXPECT_EQ(c.task.max_missing, 8);
+  EXPECT_EQ(c.model.arch, ModelArch::UNet);  // the paper's network unless asked otherwise
+  EXPECT_FALSE(c.model.equivariant);
+  EXPECT_FALSE(c.model.channels_last);
+  EXPECT_FALSE(c.model.bf16);
 }
 
 TEST(TrainConfig, RoundTripsEveryKey) {
@@ -28,6 +32,13 @@ TEST(TrainConfig, RoundTripsEveryKey) {
   c.task.input_channels = {0, 3};
   c.task.label_channels = {1};
   c.model.width = 8;
+  c.model.arch = ModelArch::Local;
+  c.model.equivariant = true;
+  c.model.local_kernel = 5;
+  c.model.local_width = 24;
+  c.model.local_layers = 3;
+  c.model.channels_last = true;
+  c.model.bf16 = true;
   c.loss.bf_tv = 0;
   c.loss.energy = EnergyReading::Cell;
   c.optimizer.weight_decay = 1e-5;
@@ -39,6 +50,18 @@ TEST(TrainConfig, RoundTripsEveryKey) {
   EXPECT_EQ(train_config_to_json(d), text);
   EXPECT_EQ(d.task.input_channels, (std::vector<int>{0, 3}));
   EXPECT_DOUBLE_EQ(d.data.normalization_scale, 12.5);
+  EXPECT_EQ(d.model.arch, ModelArch::Local);
+  EXPECT_TRUE(d.model.equivariant);
+  EXPECT_EQ(d.model.local_kernel, 5);
+  EXPECT_EQ(d.model.local_width, 24);
+  EXPECT_EQ(d.model.local_layers, 3);
+  EXPECT_TRUE(d.model.channels_last);
+  EXPECT_TRUE(d.model.bf16);
+  const TrainConfig local = train_config_from_json(R"({"model": {"arch": "local", "equivariant": true}})", "t");
+  EXPECT_EQ(local.model.arch, ModelArch::Local);
+  EXPECT_EQ(local.model.local_kernel, 3);  // defaults of the local keys
+  EXPECT_EQ(local.model.local_width, 32);
+  EXPECT_EQ(local.model.local_layers, 2);
 }
 
 TEST(TrainConfig, BadConfigsAreRejectedNamingTheKey) {
@@ -62,6 +85,13 @@ TEST(TrainConfig, BadConfigsAreRejectedNamingTheKey) {
   expect_error(R"({"task": {"name": "explicit"}})", "task.input_channels");
   expect_error(R"({"model": {"embed_dim": 6, "heads": 4}})", "model.heads");
   expect_error(R"({"model": {"depth": -1}})", "model.depth");
+  expect_error(R"({"model": {"arch": "mlp"}})", "model.arch");
+  expect_error(R"({"model": {"arch": 1}})", "model.arch");
+  expect_error(R"({"model": {"equivariant": "yes"}})", "model.equivariant");
+  expect_error(R"({"model": {"local_kernel": 4}})", "model.local_kernel");
+  expect_error(R"({"model": {"local_width": 0}})", "model.local_width");
+  expect_error(R"({"model": {"local_layers": -1}})", "model.local_layers");
+  expect_error(R"({"model": {"bf16": 1}})", "model.bf16");
   expect_error(R"({"loss": {"rd_tv": -0.1}})", "loss.rd_tv");
   expect_error(R"({"loss": {"rd_rec": 0, "rd_energy": 0, "rd_tv": 0, "bf_rec": 0, "bf_energy": 0, "bf_tv": 0}})", "loss");
   expect_error(R"({"loss": {"energy": "pixel"}})", "loss.energy");

@@ -38,6 +38,14 @@ EnergyReading parse_energy_reading(const std::string& name) {
 
 const char* energy_reading_name(EnergyReading reading) { return reading == EnergyReading::Cell ? "cell" : "map"; }
 
+std::string model_arch_name(ModelArch arch) { return arch == ModelArch::Local ? "local" : "unet"; }
+
+ModelArch parse_model_arch(const std::string& name) {
+  if (name == "unet") return ModelArch::UNet;
+  if (name == "local") return ModelArch::Local;
+  throw Error("model arch '" + name + "': must be unet or local");
+}
+
 namespace {
 
 std::string normalization_name(NormalizationMode m) { return m == NormalizationMode::Fixed ? "fixed" : "input_rms"; }
@@ -83,18 +91,35 @@ void read_task(ObjectReader r, TaskConfig& t) {
 }
 
 void read_model(ObjectReader r, ModelConfig& m) {
+  if (r.has("arch")) {
+    try {
+      m.arch = parse_model_arch(r.get<std::string>("arch"));
+    } catch (const Error& e) {
+      r.fail("arch", e.what());
+    }
+  }
+  m.equivariant = r.get_or<bool>("equivariant", m.equivariant);
   m.width = r.get_or<int>("width", m.width);
   m.max_width = r.get_or<int>("max_width", m.max_width);
   m.depth = r.get_or<int>("depth", m.depth);
   m.embed_dim = r.get_or<int>("embed_dim", m.embed_dim);
   m.heads = r.get_or<int>("heads", m.heads);
   m.leaky_slope = r.get_or<double>("leaky_slope", m.leaky_slope);
+  m.local_kernel = r.get_or<int>("local_kernel", m.local_kernel);
+  m.local_width = r.get_or<int>("local_width", m.local_width);
+  m.local_layers = r.get_or<int>("local_layers", m.local_layers);
+  m.channels_last = r.get_or<bool>("channels_last", m.channels_last);
+  m.bf16 = r.get_or<bool>("bf16", m.bf16);
   if (m.width < 1 || m.width > 1024) r.fail("width", "must be in 1..1024");
   if (m.max_width < 0 || m.max_width > 4096) r.fail("max_width", "must be in 0..4096 (0 = no cap)");
   if (m.depth < 0 || m.depth > 6) r.fail("depth", "must be in 0..6");
   if (m.embed_dim < 1 || m.embed_dim > 256) r.fail("embed_dim", "must be in 1..256");
   if (m.heads < 1 || m.embed_dim % m.heads != 0) r.fail("heads", "must be positive and divide embed_dim");
   if (!(m.leaky_slope >= 0 && m.leaky_slope < 1)) r.fail("leaky_slope", "must be in [0, 1)");
+  if (m.local_kernel < 1 || m.local_kernel > 15 || m.local_kernel % 2 == 0)
+    r.fail("local_kernel", "must be odd, in 1..15");
+  if (m.local_width < 1 || m.local_width > 1024) r.fail("local_width", "must be in 1..1024");
+  if (m.local_layers < 0 || m.local_layers > 16) r.fail("local_layers", "must be in 0..16");
   r.finish();
 }
 
@@ -223,8 +248,12 @@ std::string train_config_to_json(const TrainConfig& c) {
     t["label_channels"] = c.task.label_channels;
   }
   j["task"] = t;
-  j["model"] = {{"width", c.model.width}, {"max_width", c.model.max_width}, {"depth", c.model.depth}, {"embed_dim", c.model.embed_dim},
-                {"heads", c.model.heads}, {"leaky_slope", c.model.leaky_slope}};
+  j["model"] = {{"arch", model_arch_name(c.model.arch)}, {"equivariant", c.model.equivariant},
+                {"width", c.model.width}, {"max_width", c.model.max_width}, {"depth", c.model.depth},
+                {"embed_dim", c.model.embed_dim}, {"heads", c.model.heads}, {"leaky_slope", c.model.leaky_slope},
+                {"local_kernel", c.model.local_kernel}, {"local_width", c.model.local_width},
+                {"local_layers", c.model.local_layers}, {"channels_last", c.model.channels_last},
+                {"bf16", c.model.bf16}};
   j["loss"] = {{"rd_rec", c.loss.rd_rec}, {"rd_energy", c.loss.rd_energy}, {"rd_tv", c.loss.rd_tv},
                {"bf_rec", c.loss.bf_rec}, {"bf_energy", c.loss.bf_energy}, {"bf_tv", c.loss.bf_tv},
                {"energy_beta", c.loss.energy_beta}, {"energy", energy_reading_name(c.loss.energy)},

@@ -5,6 +5,9 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+#if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
+#endif
 
 #include "r2s2/core/parallel.h"
 
@@ -37,6 +40,30 @@ int configure_threads(int threads) {
   std::call_once(interop_once, [n] { at::set_num_interop_threads(n); });
   at::set_num_threads(n);
   return n;
+}
+
+bool cpu_has_avx512_bf16() {
+#if defined(__x86_64__) || defined(__i386__)
+  static const bool has = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+    constexpr unsigned kOsxsave = 1u << 27;  // leaf 1 ECX: XGETBV usable
+    if (!(c & kOsxsave)) return false;
+    unsigned xcr0_lo = 0, xcr0_hi = 0;
+    __asm__ volatile("xgetbv" : "=a"(xcr0_lo), "=d"(xcr0_hi) : "c"(0));
+    constexpr unsigned kAvx512State = 0xe6;  // XCR0: SSE, AVX, opmask, ZMM0-15 upper halves, ZMM16-31
+    if ((xcr0_lo & kAvx512State) != kAvx512State) return false;
+    if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+    constexpr unsigned kAvx512f = 1u << 16;  // leaf 7.0 EBX
+    if (!(b & kAvx512f) || a < 1) return false;  // a: highest subleaf of leaf 7
+    __get_cpuid_count(7, 1, &a, &b, &c, &d);
+    constexpr unsigned kAvx512Bf16 = 1u << 5;  // leaf 7.1 EAX
+    return (a & kAvx512Bf16) != 0;
+  }();
+  return has;
+#else
+  return false;
+#endif
 }
 
 torch::Tensor batch_data(Batch& b) {

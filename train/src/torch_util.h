@@ -12,6 +12,10 @@ namespace r2s2::train::detail {
 // Returns the thread count in effect.
 int configure_threads(int threads);
 
+// Whether this CPU executes AVX512-BF16 instructions (CPUID leaf 7 subleaf 1, with the OS saving AVX-512
+// state). model.bf16 autocasts only where this is true: elsewhere bfloat16 is emulated and slower than float32.
+bool cpu_has_avx512_bf16();
+
 // Tensors over a batch's buffers (no copy; the batch must outlive them).
 torch::Tensor batch_data(Batch& b);   // (B, N, 2, R, D)
 torch::Tensor batch_known(Batch& b);  // (B, N)

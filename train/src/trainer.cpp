@@ -39,6 +39,18 @@ ModelSpec model_spec(const TrainConfig& c, const Partition& p) {
   return s;
 }
 
+std::string describe_model(const ModelConfig& m) {
+  std::ostringstream s;
+  if (m.arch == ModelArch::Local)
+    s << "local (kernel " << m.local_kernel << ", width " << m.local_width << ", " << m.local_layers << " hidden layers)";
+  else
+    s << "unet (width " << m.width << ", depth " << m.depth << ", embed " << m.embed_dim << ")";
+  if (m.equivariant) s << ", equivariant";
+  if (m.channels_last) s << ", channels_last";
+  if (m.bf16) s << (cpu_has_avx512_bf16() ? ", bf16" : ", bf16 requested (no AVX512-BF16 here: float32)");
+  return s.str();
+}
+
 std::string model_json(const ModelConfig& m) {
   TrainConfig c;
   c.model = m;
@@ -288,8 +300,8 @@ TrainSummary train_model(const TrainOptions& opt) {
   if (lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
   if (talk) {
     std::cerr << "r2s2 train: " << partition.describe() << "\n"
-              << "  model: " << info.parameters << " parameters (width " << cfg.model.width << ", depth "
-              << cfg.model.depth << ", embed " << cfg.model.embed_dim << ")" << (cfg.freeze_encoder ? ", encoder frozen" : "")
+              << "  model: " << info.parameters << " parameters, " << describe_model(cfg.model)
+              << (cfg.freeze_encoder ? ", encoder frozen" : "")
               << "\n  data: " << train_frames.size() << " train / " << val_frames.size() << " val frames, "
               << source.range_bins() << " range x " << source.doppler_bins() << " Doppler bins, batch "
               << cfg.batch_size << ", " << steps_per_epoch << " steps/epoch\n"

@@ -27,13 +27,38 @@ struct TaskConfig {
   std::vector<int> label_channels;  // explicit: ULA positions predicted; empty = all the others
 };
 
+// Which network: the paper's U-Net with channel attention, or a cheap per-cell model (docs/training.md).
+enum class ModelArch {
+  UNet,  // "unet": U-Net over the range-Doppler image with antenna-channel attention (default)
+  Local  // "local": per range-Doppler cell (plus a k x k neighbourhood), parameters shared across cells
+};
+std::string model_arch_name(ModelArch arch);      // "unet", "local"
+ModelArch parse_model_arch(const std::string& name);  // throws r2s2::Error on anything else
+
 struct ModelConfig {
+  ModelArch arch = ModelArch::UNet;  // JSON "arch": "unet" (default) or "local"
+  // Equivariance by construction: per cell the network sees only invariants of the input vector x (its
+  // normalised Gram matrix and log-SNR against the frame's median cell power) and outputs complex weights W,
+  // prediction y = W x. So y(a x) = a y(x) for any complex a, and zero input gives exactly zero output.
+  // Default false (the network maps the real/imaginary planes to the output directly).
+  bool equivariant = false;
+  // unet only:
   int width = 16;            // conv channels at the top U-Net level, doubling per level; default 16 (~1.4M params)
   int max_width = 128;       // cap on the channels of any level (0 = no cap); default 128
   int depth = 4;             // number of 2x2 average-pooling steps (levels - 1); default 4
   int embed_dim = 8;         // features per antenna-channel token (position embedding, attention); default 8
   int heads = 2;             // attention heads; must divide embed_dim; default 2
-  double leaky_slope = 0.2;  // negative slope of the leaky ReLUs; default 0.2
+  double leaky_slope = 0.2;  // negative slope of the leaky ReLUs (both archs); default 0.2
+  // local only:
+  int local_kernel = 3;      // side of the range x Doppler neighbourhood each cell sees (odd; 1 = the cell
+                             // alone); a depthwise k x k conv; default 3
+  int local_width = 32;      // hidden features per cell; default 32
+  int local_layers = 2;      // hidden 1x1 layers after the neighbourhood layer; default 2
+  // Throughput (change no weights; both archs, training and inference):
+  bool channels_last = false;  // run the convolutions on channels-last (NHWC) activations; default false
+  bool bf16 = false;  // autocast convolutions and matmuls to bfloat16 where the CPU has AVX512-BF16 (detected
+                      // at run time; plain float32 elsewhere). The equivariant features and y = W x stay
+                      // float32. Default false
 };
 
 // How the energy-conservation terms (eq. 6-7 and 11) read |y|: as whole maps or cell by cell.
