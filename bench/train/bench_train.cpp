@@ -1,6 +1,8 @@
-// bench/train, C++ side: training-step time (batch 16, default model, the full loss, Adam) and inference
-// latency per frame for the paper's geometry (16-channel ULA, 128 range x 48 Doppler bins, 4 inputs).
-// The same model and step in PyTorch Python: bench_train.py; both side by side: run.sh. Prints one JSON line.
+// bench/train, C++ side: training-step time (batch 16, the full loss, Adam) and inference latency per frame
+// for the paper's geometry (16-channel ULA, 128 range x 48 Doppler bins, 4 inputs), for one model
+// configuration: --arch unet|local, --equivariant 0|1, --channels-last 0|1, --bf16 0|1 (the model.* keys;
+// other model keys at their defaults). The same model and step in PyTorch Python: bench_train.py; both side
+// by side: run.sh. Prints one JSON line.
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -39,9 +41,17 @@ int main(int argc, char** argv) {
   const int frames = arg(argc, argv, "--frames", 20), batch = arg(argc, argv, "--batch", 16);
   const int n = arg(argc, argv, "--channels", 16), inputs = arg(argc, argv, "--inputs", 4);
   const int range_bins = arg(argc, argv, "--range-bins", 128), doppler_bins = arg(argc, argv, "--doppler-bins", 48);
+  const int batch_frames = arg(argc, argv, "--batch-frames", 5);  // repetitions of the batched inference
   td::configure_threads(threads);
   TrainConfig cfg;
   cfg.task.input_count = inputs;
+  std::string arch = "unet";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--arch") arch = argv[i + 1];
+  cfg.model.arch = parse_model_arch(arch);
+  cfg.model.equivariant = arg(argc, argv, "--equivariant", 0) != 0;
+  cfg.model.channels_last = arg(argc, argv, "--channels-last", 0) != 0;
+  cfg.model.bf16 = arg(argc, argv, "--bf16", 0) != 0;
   const Partition part = make_partition(cfg.task, n);
   torch::manual_seed(1);
   td::ModelSpec spec{n, part.model_inputs, cfg.model};
@@ -79,8 +89,21 @@ int main(int argc, char** argv) {
     net->forward(frame);
     lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
   }
-  std::printf("{\"impl\": \"libtorch-cpp\", \"threads\": %d, \"parameters\": %lld, \"batch\": %d, \"step_s\": %.6f, "
-              "\"inference_ms\": %.4f}\n",
-              threads, static_cast<long long>(td::count_parameters(*net)), batch, median(step_s), median(lat));
+  // Throughput: the whole batch in one forward pass, per frame.
+  auto all = td::model_input(data, known, index);
+  std::vector<double> per_frame;
+  for (int i = 0; i < batch_frames; ++i) {
+    const auto t = Clock::now();
+    net->forward(all);
+    per_frame.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count() / batch);
+  }
+  const double cells = static_cast<double>(range_bins) * doppler_bins;
+  std::printf("{\"impl\": \"libtorch-cpp\", \"arch\": \"%s\", \"equivariant\": %s, \"channels_last\": %s, "
+              "\"bf16\": %s, \"threads\": %d, \"parameters\": %lld, \"batch\": %d, \"step_s\": %.6f, "
+              "\"inference_ms\": %.4f, \"inference_min_ms\": %.4f, \"batched_ms_per_frame\": %.4f, \"cells_per_s\": %.0f}\n",
+              arch.c_str(), cfg.model.equivariant ? "true" : "false", cfg.model.channels_last ? "true" : "false",
+              net->uses_bf16() ? "true" : "false", threads, static_cast<long long>(td::count_parameters(*net)), batch,
+              median(step_s), median(lat), *std::min_element(lat.begin(), lat.end()), median(per_frame),
+              cells / (median(per_frame) * 1e-3));
   return 0;
 }

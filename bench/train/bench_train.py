@@ -1,5 +1,6 @@
-"""Python side of bench/train: the same model (r2s2_model.R2S2Net) and the same training step (loss of
-train/src/loss.h, Adam) in PyTorch, timed like bench_train.cpp. Prints one JSON line."""
+"""Python side of bench/train: the same model (r2s2_model.build_model: --arch unet|local, --equivariant,
+--channels-last, --bf16) and the same training step (loss of train/src/loss.h, Adam) in PyTorch, timed like
+bench_train.cpp. Prints one JSON line."""
 import argparse
 import json
 import statistics
@@ -9,7 +10,7 @@ import time
 import torch
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from r2s2_model import R2S2Net, r2s2_loss  # noqa: E402
+from r2s2_model import build_model, r2s2_loss  # noqa: E402
 
 
 def main():
@@ -22,6 +23,11 @@ def main():
     ap.add_argument("--inputs", type=int, default=4)
     ap.add_argument("--range-bins", type=int, default=128)
     ap.add_argument("--doppler-bins", type=int, default=48)
+    ap.add_argument("--batch-frames", type=int, default=5)
+    ap.add_argument("--arch", default="unet")
+    ap.add_argument("--equivariant", type=int, default=0)
+    ap.add_argument("--channels-last", type=int, default=0)
+    ap.add_argument("--bf16", type=int, default=0)
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.set_num_interop_threads(a.threads)
@@ -29,7 +35,8 @@ def main():
     n, k = a.channels, a.inputs
     first = (n - k) // 2
     positions = list(range(first, first + k))
-    net = R2S2Net(n, positions)
+    net = build_model(n, positions, arch=a.arch, equivariant=bool(a.equivariant),
+                      channels_last=bool(a.channels_last), bf16=bool(a.bf16))
     params = sum(p.numel() for p in net.parameters())
     known = torch.zeros(a.batch, n)
     known[:, positions] = 1
@@ -53,16 +60,25 @@ def main():
         times.append(time.perf_counter() - t)
     net.eval()
     frame = data[:1].index_select(1, idx)
-    lat = []
+    everything = data.index_select(1, idx)
+    lat, per_frame = [], []
     with torch.inference_mode():
         net(frame)
         for _ in range(a.frames):
             t = time.perf_counter()
             net(frame)
             lat.append(time.perf_counter() - t)
-    print(json.dumps({"impl": "pytorch-python", "torch": torch.__version__, "threads": a.threads, "parameters": params,
-                      "batch": a.batch, "step_s": statistics.median(times),
-                      "inference_ms": 1e3 * statistics.median(lat)}))
+        for _ in range(a.batch_frames):
+            t = time.perf_counter()
+            net(everything)
+            per_frame.append((time.perf_counter() - t) / a.batch)
+    batched = statistics.median(per_frame)
+    print(json.dumps({"impl": "pytorch-python", "torch": torch.__version__, "arch": a.arch,
+                      "equivariant": bool(a.equivariant), "channels_last": bool(a.channels_last), "bf16": net.bf16,
+                      "threads": a.threads, "parameters": params, "batch": a.batch, "step_s": statistics.median(times),
+                      "inference_ms": 1e3 * statistics.median(lat), "inference_min_ms": 1e3 * min(lat),
+                      "batched_ms_per_frame": 1e3 * batched,
+                      "cells_per_s": a.range_bins * a.doppler_bins / batched}))
 
 
 if __name__ == "__main__":

@@ -56,11 +56,12 @@ def apply_cell_weights(w, x):
 
 
 def _pairs(cin):
+    """Gram index pairs: all (i, j) row-major; the upper triangle i <= j; the positions of i < j in it."""
     pi = [i for i in range(cin) for _ in range(cin)]
     pj = [j for _ in range(cin) for j in range(cin)]
-    tri_re = [k for k in range(cin * cin) if pj[k] >= pi[k]]
-    tri_im = [k for k in range(cin * cin) if pj[k] > pi[k]]
-    return [torch.tensor(v, dtype=torch.long) for v in (pi, pj, tri_re, tri_im)]
+    tri = [(i, j) for i in range(cin) for j in range(i, cin)]
+    tri_im = [k for k, (i, j) in enumerate(tri) if j > i]
+    return [torch.tensor(v, dtype=torch.long) for v in (pi, pj, [i for i, _ in tri], [j for _, j in tri], tri_im)]
 
 
 class ConvBlock(nn.Module):
@@ -108,7 +109,7 @@ class R2S2Net(nn.Module):
         self.bf16 = bf16 and cpu_has_avx512_bf16()
         self.register_buffer("input_index", torch.tensor(list(input_positions)), persistent=False)
         cin = len(input_positions)
-        self.pi, self.pj, _, _ = _pairs(cin)
+        self.pi, self.pj, _, _, _ = _pairs(cin)
         widths = [min(width << lvl, max_width) if max_width > 0 else width << lvl for lvl in range(depth + 1)]
         self.embed = nn.Conv2d(2 * cin + 1 if equivariant else 2, embed_dim, 3, padding=1)
         self.pos_in = nn.Parameter(torch.randn(ula_channels, embed_dim) * 0.1)
@@ -169,7 +170,7 @@ class LocalNet(nn.Module):
         self.n, self.equivariant, self.slope, self.channels_last = ula_channels, equivariant, leaky_slope, channels_last
         self.bf16 = bf16 and cpu_has_avx512_bf16()
         cin = len(input_positions)
-        self.pi, self.pj, self.tri_re, self.tri_im = _pairs(cin)
+        _, _, self.ti, self.tj, self.tri_im = _pairs(cin)
         h = local_width
         self.local_in = nn.Conv2d(cin * cin + 1 if equivariant else 2 * cin, h, 1)
         self.local_ctx = (nn.Conv2d(h, h, local_kernel, padding=local_kernel // 2, groups=h)
@@ -180,8 +181,8 @@ class LocalNet(nn.Module):
     def forward(self, x):  # (B, Cin, 2, R, D)
         b, cin, _, r, d = x.shape
         if self.equivariant:
-            gre, gim = gram_pairs(x, self.pi, self.pj)
-            f = torch.cat([gre.index_select(1, self.tri_re), gim.index_select(1, self.tri_im), log_snr(x)], 1)
+            gre, gim = gram_pairs(x, self.ti, self.tj)
+            f = torch.cat([gre, gim.index_select(1, self.tri_im), log_snr(x)], 1)
         else:
             f = x.reshape(b, 2 * cin, r, d)
         if self.channels_last:

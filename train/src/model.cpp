@@ -123,19 +123,22 @@ R2S2NetImpl::R2S2NetImpl(const ModelSpec& spec) : spec_(spec) {
   std::vector<std::int64_t> idx(spec.input_positions.begin(), spec.input_positions.end());
   input_index_ = long_tensor(idx);
   {
-    // Gram pairs: every (i, j) row-major (unet tokens), and the upper triangle (local): real parts of i <= j,
-    // imaginary parts of i < j (the diagonal's are zero).
-    std::vector<std::int64_t> pi, pj, re, im;
+    // Gram pairs: every (i, j) row-major (unet tokens); the upper triangle (local): i <= j, whose real parts
+    // are features, and among those the i < j ones, whose imaginary parts are (the diagonal's are zero).
+    std::vector<std::int64_t> pi, pj, ti, tj, im;
     for (int i = 0; i < cin; ++i)
       for (int j = 0; j < cin; ++j) {
-        if (j >= i) re.push_back(static_cast<std::int64_t>(pi.size()));
-        if (j > i) im.push_back(static_cast<std::int64_t>(pi.size()));
         pi.push_back(i);
         pj.push_back(j);
+        if (j < i) continue;
+        if (j > i) im.push_back(static_cast<std::int64_t>(ti.size()));
+        ti.push_back(i);
+        tj.push_back(j);
       }
     pair_i_ = long_tensor(pi);
     pair_j_ = long_tensor(pj);
-    tri_re_ = long_tensor(re);
+    tri_i_ = long_tensor(ti);
+    tri_j_ = long_tensor(tj);
     tri_im_ = long_tensor(im);
   }
   // Output channels of the last layer per output position: y (2) or the complex weights of W's row (2 Cin).
@@ -256,8 +259,8 @@ torch::Tensor R2S2NetImpl::forward_local(const torch::Tensor& x) {
   const std::int64_t b = x.size(0), r = x.size(3), d = x.size(4), n = spec_.ula_channels;
   torch::Tensor features;
   if (c.equivariant) {
-    auto [gre, gim] = gram_pairs(x, pair_i_, pair_j_);
-    features = torch::cat({gre.index_select(1, tri_re_), gim.index_select(1, tri_im_), log_snr(x)}, 1);
+    auto [gre, gim] = gram_pairs(x, tri_i_, tri_j_);
+    features = torch::cat({gre, gim.index_select(1, tri_im_), log_snr(x)}, 1);
   } else {
     features = x.reshape({b, 2 * cin, r, d});
   }

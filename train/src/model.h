@@ -81,7 +81,7 @@ class R2S2NetImpl : public torch::nn::Module {
 
   ModelSpec spec_;
   bool bf16_ = false;
-  torch::Tensor input_index_, pair_i_, pair_j_, tri_re_, tri_im_;
+  torch::Tensor input_index_, pair_i_, pair_j_, tri_i_, tri_j_, tri_im_;
   // unet
   torch::nn::Conv2d embed{nullptr}, head{nullptr}, outc{nullptr};
   torch::Tensor pos_in, pos_out;
