@@ -102,9 +102,7 @@ void add_resolution(CLI::App& app) {
                 << "); the training-like condition uses the ideal array\n";
     ChannelCompleter completer;
     if (model) {
-      if (model->ula_channels() != static_cast<int>(radar.azimuth_ula().channels.size()))
-        throw Error(a->model + ": model completes a " + std::to_string(model->ula_channels()) + "-channel ULA but radar '" +
-                    radar.name + "' has " + std::to_string(radar.azimuth_ula().channels.size()));
+      model->check_radar(radar, a->radar);
       const std::vector<bool> known = model->default_known();
       for (int c = 0; c < static_cast<int>(known.size()); ++c)
         if (known[c]) o.input_channels.push_back(c);
