@@ -42,8 +42,10 @@ struct RangeDopplerProcessor::Impl {
 RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options)
     : impl_(std::make_unique<Impl>()) {
   config.validate();
-  if (options.disambiguate_tdm && (!std::isfinite(options.disambiguation.gate_db) || options.disambiguation.fft_bins < 1))
-    throw Error("range-Doppler: TDM disambiguation needs a finite gate_db and fft_bins >= 1");
+  if (options.disambiguate_tdm &&
+      (!std::isfinite(options.disambiguation.gate_db) || options.disambiguation.fft_bins < 1 ||
+       !(options.disambiguation.min_coherence >= 0 && options.disambiguation.min_coherence <= 1)))
+    throw Error("range-Doppler: TDM disambiguation needs a finite gate_db, fft_bins >= 1 and min_coherence in [0, 1]");
   Impl& m = *impl_;
   m.config = config;
   m.options = options;

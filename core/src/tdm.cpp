@@ -42,6 +42,8 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
     throw Error("TDM disambiguation: cube has " + std::to_string(rd.dim(0)) + " channels but radar '" + config.name +
                 "' has " + std::to_string(C));
   if (!std::isfinite(options.gate_db)) throw Error("TDM disambiguation: gate_db must be finite");
+  if (!(options.min_coherence >= 0 && options.min_coherence <= 1))
+    throw Error("TDM disambiguation: min_coherence must lie in [0, 1]");
   if (options.fft_bins < 1) throw Error("TDM disambiguation: fft_bins must be at least 1");
   if (options.threads < 0) throw Error("TDM disambiguation: threads must be >= 0");
   TdmDisambiguationSummary s;
@@ -50,16 +52,41 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
 
   const std::vector<VirtualChannel> va = config.virtual_array();
   const UniformLine ula = config.azimuth_ula();
-  const std::size_t L = ula.channels.size();
-  std::vector<int> ula_slot(L);
-  for (std::size_t n = 0; n < L; ++n) ula_slot[n] = va[static_cast<std::size_t>(ula.channels[n])].tdm_slot;
-  // Hypotheses whose ULA phases differ from a lower one's by a constant only cannot be told apart: skip them.
+  if (ula.channels.size() < 2) return s;
+  // The aperture of the coherence test: the azimuth ULA, plus (all_channels) every other virtual channel
+  // whose x lies on the ULA's grid, whatever its height. At elevation ~0 a raised element sees the phase of
+  // the ULA element below it, so co-located pairs from different slots check the hypothesis directly.
+  struct Element {
+    int channel = 0, index = 0, slot = 0;  // virtual channel, grid position (ULA spacings from the first), TDM slot
+  };
+  std::vector<Element> ap;
+  const double x0 = va[static_cast<std::size_t>(ula.channels.front())].position_m[0];
+  auto on_grid = [&](std::size_t c, int& index) {
+    if (ula.spacing_m <= 0) return false;
+    const double q = (va[c].position_m[0] - x0) / ula.spacing_m;
+    index = static_cast<int>(std::lround(q));
+    constexpr double kGridTolerance = 1e-3;  // of a spacing: positions in the JSON carry ~1e-9 m rounding
+    return index >= 0 && std::abs(q - index) < kGridTolerance;
+  };
+  for (std::size_t n = 0; n < ula.channels.size(); ++n) {
+    const std::size_t c = static_cast<std::size_t>(ula.channels[n]);
+    ap.push_back({static_cast<int>(c), static_cast<int>(n), va[c].tdm_slot});
+  }
+  if (options.all_channels)
+    for (std::size_t c = 0; c < va.size(); ++c) {
+      int index = 0;
+      if (std::find(ula.channels.begin(), ula.channels.end(), static_cast<int>(c)) == ula.channels.end() && on_grid(c, index))
+        ap.push_back({static_cast<int>(c), index, va[c].tdm_slot});
+    }
+  int span = 0;
+  for (const Element& e : ap) span = std::max(span, e.index + 1);
+  // Hypotheses whose aperture phases differ from a lower one's by a constant only cannot be told apart: skip them.
   std::vector<char> testable(static_cast<std::size_t>(N), 1);
   for (int h = 1; h < N; ++h)
     for (int g = 0; g < h && testable[static_cast<std::size_t>(h)]; ++g) {
       bool same = true;
-      const int ref = ((h - g) * ula_slot[0]) % N;
-      for (std::size_t n = 1; n < L && same; ++n) same = ((h - g) * ula_slot[n]) % N == ref;
+      const int ref = ((h - g) * ap[0].slot) % N;
+      for (std::size_t n = 1; n < ap.size() && same; ++n) same = ((h - g) * ap[n].slot) % N == ref;
       if (same) testable[static_cast<std::size_t>(h)] = 0;
     }
   if (std::count(testable.begin() + 1, testable.end(), 1) == 0) return s;
@@ -75,7 +102,7 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
     for (int sl = 0; sl < N; ++sl)
       rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(sl)] =
           std::polar(1.0f, static_cast<float>(-2.0 * kPi * ((h * sl) % N) / N));
-  const int P = std::max(options.fft_bins, static_cast<int>(L));
+  const int P = std::max(options.fft_bins, span);
 
   std::vector<std::size_t> decided(R, 0), nonzero(R, 0);
   parallel_for(R, options.threads, [&](std::size_t r0, std::size_t r1) {
@@ -102,9 +129,10 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
           if (!testable[static_cast<std::size_t>(h)]) continue;
           std::fill(buf.begin(), buf.end(), cfloat(0, 0));
           for (std::size_t i = 0; i < nb; ++i)
-            for (std::size_t n = 0; n < L; ++n)
-              buf[i * P + n] = rd(static_cast<std::size_t>(ula.channels[n]), r, static_cast<std::size_t>(cells[b0 + i])) *
-                               rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(ula_slot[n])];
+            for (const Element& e : ap)
+              buf[i * P + static_cast<std::size_t>(e.index)] +=
+                  rd(static_cast<std::size_t>(e.channel), r, static_cast<std::size_t>(cells[b0 + i])) *
+                  rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(e.slot)];
           fft_c2c(buf.data(), buf.data(), lay);
           for (std::size_t i = 0; i < nb; ++i) {
             float peak = 0;
@@ -113,9 +141,14 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
           }
         }
         for (std::size_t i = 0; i < nb; ++i) {
-          const int h = best_h[i];
           const std::size_t d = static_cast<std::size_t>(cells[b0 + i]);
+          // Coherence in [0, 1]: the best beam's share of the aperture energy (Cauchy-Schwarz bound).
+          double energy = 0;
+          for (const Element& e : ap) energy += std::norm(rd(static_cast<std::size_t>(e.channel), r, d));
+          const bool coherent = best[i] >= options.min_coherence * static_cast<double>(ap.size()) * energy;
+          const int h = coherent ? best_h[i] : 0;
           s.hypothesis(r, d) = static_cast<std::uint8_t>(h);
+          if (!coherent) continue;
           ++decided[r];
           if (h == 0) continue;
           ++nonzero[r];
@@ -173,6 +206,8 @@ void TdmAliasStats::add(const TdmAliasStats& o) {
   cells += o.cells;
   signal_cells += o.signal_cells;
   nonzero_cells += o.nonzero_cells;
+  zero_doppler_signal_cells += o.zero_doppler_signal_cells;
+  zero_doppler_nonzero_cells += o.zero_doppler_nonzero_cells;
 }
 
 TdmAliasStats tdm_alias_stats(const RangeDopplerCube& rd, const Array2<std::uint8_t>& hypothesis,
@@ -193,8 +228,12 @@ TdmAliasStats tdm_alias_stats(const RangeDopplerCube& rd, const Array2<std::uint
       double p = 0;
       for (std::size_t c = 0; c < C; ++c) p += std::norm(rd(c, r, d));
       if (!(p / static_cast<double>(C) > threshold)) continue;
+      const bool nonzero = hypothesis.size() != 0 && hypothesis(r, d) != 0;
+      const bool zero_doppler = d + 1 >= D / 2 && d <= D / 2 + 1;
       ++st.signal_cells;
-      if (hypothesis.size() != 0 && hypothesis(r, d) != 0) ++st.nonzero_cells;
+      st.nonzero_cells += nonzero;
+      st.zero_doppler_signal_cells += zero_doppler;
+      st.zero_doppler_nonzero_cells += zero_doppler && nonzero;
     }
   return st;
 }
@@ -205,6 +244,8 @@ std::string tdm_alias_stats_to_json(const TdmAliasStats& s) {
   j["cells"] = s.cells;
   j["signal_cells"] = s.signal_cells;
   j["nonzero_cells"] = s.nonzero_cells;
+  j["zero_doppler_signal_cells"] = s.zero_doppler_signal_cells;
+  j["zero_doppler_nonzero_cells"] = s.zero_doppler_nonzero_cells;
   j["signal_threshold_db"] = s.signal_threshold_db;
   const double share = s.share();
   j["nonzero_share"] = std::isfinite(share) ? nlohmann::ordered_json(share) : nlohmann::ordered_json(nullptr);

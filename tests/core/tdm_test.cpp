@@ -178,6 +178,31 @@ TEST(TdmDisambiguation, OddAliasBreaksTheArrayWithoutIt) {
   EXPECT_GT(peak(b), kMinCoherenceGain * peak(a));
 }
 
+// Two equal returns at different azimuths in one cell: no hypothesis makes one plane wave of them (coherence
+// about 0.5, under the 0.6 default), so the cell keeps h = 0; without the coherence threshold it is decided.
+TEST(TdmDisambiguation, CellsOfSeveralComparableReturnsKeepHypothesisZero) {
+  const RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
+  std::vector<PointScatterer> ts(2);
+  for (int i = 0; i < 2; ++i) {
+    ts[i].range_m = 0.4 * cfg.max_range_m();
+    ts[i].velocity_mps = 3 * cfg.velocity_resolution_mps() + 2 * cfg.max_velocity_mps();
+    ts[i].azimuth_rad = (i ? 25.0 : -30.0) * kDeg;
+    ts[i].amplitude = amplitude_for_snr(cfg, 30);
+    ts[i].phase_rad = 1.3 * i;
+  }
+  PointTargetCubeOptions po;
+  po.noise_power = 1.0;
+  const AdcCube adc = point_target_cube(cfg, ts, po);
+  TdmDisambiguationSummary a, b;
+  const RangeDopplerCube rd = RangeDopplerProcessor(cfg).process(adc, &a);
+  RangeDopplerOptions any;
+  any.disambiguation.min_coherence = 0;
+  RangeDopplerProcessor(cfg, any).process(adc, &b);
+  const Cell c = strongest_near(rd, beat_range_bin(cfg, ts[0].range_m, ts[0].velocity_mps));
+  EXPECT_EQ(a.hypothesis(c.r, c.d), 0);
+  EXPECT_EQ(b.hypothesis(c.r, c.d), 1);
+}
+
 TEST(TdmDisambiguation, NoiseCellsKeepHypothesisZero) {
   for (const char* preset : {"paper-16ch", "awr1843-usrr"}) {
     const RadarConfig cfg = load_radar_config(test::preset(preset));
@@ -315,6 +340,9 @@ TEST(TdmDisambiguation, AliasStatsCountSignalCells) {
   EXPECT_GT(st.signal_cells, 4u);
   EXPECT_GT(st.share(), 0.3);
   EXPECT_LT(st.share(), 0.7);
+  // The static target fills the zero-Doppler column, unaliased.
+  EXPECT_GT(st.zero_doppler_signal_cells, 2u);
+  EXPECT_EQ(st.zero_doppler_nonzero_cells, 0u);
   TdmAliasStats sum = st;
   sum.add(st);
   EXPECT_EQ(sum.frames, 2u);
