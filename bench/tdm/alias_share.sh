@@ -4,22 +4,27 @@
 # that is not a multiple of 3), for small simulated datasets (paper-16ch, awr1843-usrr) and for the AWR1843
 # road recording, imported as it is and with the data README's Tx phase offsets (37, 58 deg) calibrated out.
 # Static returns of the recording (its radar stands still) have no alias: the share of nonzero hypotheses in
-# the zero-Doppler column (bins D/2 +- 1) is an error rate. Figures: docs/core.md, "TDM Doppler disambiguation".
+# the zero-Doppler column (bins D/2 +- 1) is an error rate. On the simulated datasets bench_tdm also scores
+# the hypotheses against the paths' true aliases for several min_coherence values.
+# Figures: docs/core.md, "TDM Doppler disambiguation".
 #
-#   bash bench/tdm/alias_share.sh [OUT]     (default OUT: build/tdm-bench; writes OUT/results.json)
+#   bash bench/tdm/alias_share.sh [BUILD_DIR [OUT]]   (defaults build, BUILD_DIR/tdm-bench; writes OUT/results.json)
 #
-# Environment: R2S2 (binary, default build/tools/r2s2), R2S2_REAL_DATA (default ../shared/realdata beside the
-# repository), SCENES (default 8), FRAMES_PER_SCENE (default 2), SEED (default 11), THREADS (default 2).
+# Environment: R2S2_REAL_DATA (default ../shared/realdata beside the repository), SCENES (default 8),
+# FRAMES_PER_SCENE (default 1), SEED (default 11), THREADS (default 2).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-R2S2=${R2S2:-$ROOT/build/tools/r2s2}
+BUILD=${1:-$ROOT/build}
+R2S2=$BUILD/tools/r2s2
+BENCH=$BUILD/bench/tdm/bench_tdm
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
-OUT=${1:-$ROOT/build/tdm-bench}
+OUT=${2:-$BUILD/tdm-bench}
 SCENES=${SCENES:-8}
-FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-2}
+FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-1}
 SEED=${SEED:-11}
 THREADS=${THREADS:-2}
 command -v jq >/dev/null || { echo "alias_share.sh: needs jq" >&2; exit 1; }
+cmake --build "$BUILD" --target r2s2 bench_tdm -j "$THREADS" > /dev/null
 mkdir -p "$OUT"
 
 # Runs `r2s2 process --alias-stats` on every frame of a dataset and sums the counts; prints one JSON object.
@@ -46,11 +51,14 @@ dataset_share() {  # DATASET NAME
 }
 
 results=()
+truth=()
+echo '{"output": {"paths": true}}' > "$OUT/sim-options.json"
 for radar in paper-16ch awr1843-usrr; do
   ds="$OUT/sim-$radar"
   "$R2S2" dataset --scenes "$SCENES" --frames-per-scene "$FRAMES_PER_SCENE" --radar "$ROOT/configs/radars/$radar.json" \
-    --out "$ds" --seed "$SEED" --threads "$THREADS" --quiet > /dev/null
+    --out "$ds" --seed "$SEED" --threads "$THREADS" --options "$OUT/sim-options.json" --quiet > /dev/null
   results+=("$(dataset_share "$ds" "sim-$radar")")
+  while read -r line; do truth+=("$line"); done < <("$BENCH" "$ds" 0 0.5 0.6 0.7 0.8)
 done
 
 if [ -f "$REAL/awr1843-road/radar/6000.bin" ]; then
@@ -70,7 +78,11 @@ else
   echo "alias_share.sh: no real data at $REAL/awr1843-road/radar (set R2S2_REAL_DATA); simulated figures only" >&2
 fi
 
+printf '%s\n' "${truth[@]}" > "$OUT/truth.jsonl"
 printf '%s\n' "${results[@]}" | jq -s --argjson scenes "$SCENES" --argjson fps "$FRAMES_PER_SCENE" --argjson seed "$SEED" \
-  '{signal_threshold_db: 10, sim: {scenes: $scenes, frames_per_scene: $fps, seed: $seed}, datasets: .}' > "$OUT/results.json"
+  --slurpfile truth "$OUT/truth.jsonl" \
+  '{signal_threshold_db: 10, sim: {scenes: $scenes, frames_per_scene: $fps, seed: $seed}, datasets: ., truth: $truth}' \
+  > "$OUT/results.json"
 jq -r '.datasets[] | "\(.name): \(.frames) frames, \(.signal_cells) signal cells, nonzero alias \(.nonzero_share * 1000 | round / 10) %; zero-Doppler column: \(.zero_doppler_signal_cells) cells, nonzero \(if .zero_doppler_nonzero_share == null then "-" else (.zero_doppler_nonzero_share * 1000 | round / 10 | tostring) end) %"' "$OUT/results.json"
+jq -r '.truth[] | "truth \(.radar), min_coherence \(.min_coherence): right \(.right_share * 1000 | round / 10) % of \(.clear_truth_cells) cells; unaliased given h != 0 \(.unaliased_given_nonzero_share * 1000 | round / 10) %; aliased right \(.aliased_right_share * 1000 | round / 10) %, left at 0 \(.aliased_left_at_zero_share * 1000 | round / 10) %"' "$OUT/results.json"
 echo "wrote $OUT/results.json"

@@ -178,15 +178,16 @@ TEST(TdmDisambiguation, OddAliasBreaksTheArrayWithoutIt) {
   EXPECT_GT(peak(b), kMinCoherenceGain * peak(a));
 }
 
-// Two equal returns at different azimuths in one cell: no hypothesis makes one plane wave of them (coherence
-// about 0.5, under the 0.6 default), so the cell keeps h = 0; without the coherence threshold it is decided.
+// Three equal returns at well-separated azimuths in one cell: no hypothesis makes one plane wave of them
+// (coherence about 1/3, under the 0.5 default), so the cell keeps h = 0; without the threshold it is decided.
 TEST(TdmDisambiguation, CellsOfSeveralComparableReturnsKeepHypothesisZero) {
   const RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
-  std::vector<PointScatterer> ts(2);
-  for (int i = 0; i < 2; ++i) {
+  std::vector<PointScatterer> ts(3);
+  const double azimuths_deg[] = {-35.0, 0.0, 30.0};
+  for (int i = 0; i < 3; ++i) {
     ts[i].range_m = 0.4 * cfg.max_range_m();
     ts[i].velocity_mps = 3 * cfg.velocity_resolution_mps() + 2 * cfg.max_velocity_mps();
-    ts[i].azimuth_rad = (i ? 25.0 : -30.0) * kDeg;
+    ts[i].azimuth_rad = azimuths_deg[i] * kDeg;
     ts[i].amplitude = amplitude_for_snr(cfg, 30);
     ts[i].phase_rad = 1.3 * i;
   }

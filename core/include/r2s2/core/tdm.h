@@ -21,10 +21,10 @@ struct TdmDisambiguationOptions {
   double gate_db = 6.0;  // dB; a cell is decided only when its mean power over the virtual channels exceeds the
                          // noise estimate (median |x|^2 / ln 2 over all cells and channels) by this much; other
                          // cells keep h = 0 (noise is left as it is). Default 6
-  double min_coherence = 0.6;  // a cell is decided only when the best hypothesis puts at least this share of the
-                               // aperture energy into one beam (1 = a plane wave, ~0.9 for one return at 10 dB,
-                               // ~0.5 for two equal returns); cells of several comparable returns keep h = 0.
-                               // Default 0.6 (trade-off measured in docs/core.md)
+  double min_coherence = 0.5;  // a cell is decided only when the best hypothesis puts at least this share of the
+                               // aperture energy into one beam, i.e. one return dominates it (1 = a plane wave,
+                               // ~0.9 for one return at 10 dB, ~0.5 for two equal returns); other cells keep
+                               // h = 0. Default 0.5 (trade-off measured in docs/core.md)
   bool all_channels = true;  // the coherence test also uses the channels off the azimuth ULA whose x lies on its
                              // grid (AWR1843: Tx2's raised row), added to the ULA element below them; default on
   int fft_bins = 64;     // length of the zero-padded, untapered FFT over the ULA grid whose peak power is the
