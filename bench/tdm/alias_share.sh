@@ -52,6 +52,10 @@ dataset_share() {  # DATASET NAME
 
 results=()
 truth=()
+points=()
+for radar in paper-16ch awr1843-usrr; do
+  while read -r line; do points+=("$line"); done < <("$BENCH" --points "$ROOT/configs/radars/$radar.json")
+done
 echo '{"output": {"paths": true}}' > "$OUT/sim-options.json"
 for radar in paper-16ch awr1843-usrr; do
   ds="$OUT/sim-$radar"
@@ -79,10 +83,12 @@ else
 fi
 
 printf '%s\n' "${truth[@]}" > "$OUT/truth.jsonl"
+printf '%s\n' "${points[@]}" > "$OUT/points.jsonl"
 printf '%s\n' "${results[@]}" | jq -s --argjson scenes "$SCENES" --argjson fps "$FRAMES_PER_SCENE" --argjson seed "$SEED" \
-  --slurpfile truth "$OUT/truth.jsonl" \
-  '{signal_threshold_db: 10, sim: {scenes: $scenes, frames_per_scene: $fps, seed: $seed}, datasets: ., truth: $truth}' \
-  > "$OUT/results.json"
+  --slurpfile truth "$OUT/truth.jsonl" --slurpfile points "$OUT/points.jsonl" \
+  '{signal_threshold_db: 10, sim: {scenes: $scenes, frames_per_scene: $fps, seed: $seed}, datasets: ., truth: $truth,
+    point_targets: $points}' > "$OUT/results.json"
 jq -r '.datasets[] | "\(.name): \(.frames) frames, \(.signal_cells) signal cells, nonzero alias \(.nonzero_share * 1000 | round / 10) %; zero-Doppler column: \(.zero_doppler_signal_cells) cells, nonzero \(if .zero_doppler_nonzero_share == null then "-" else (.zero_doppler_nonzero_share * 1000 | round / 10 | tostring) end) %"' "$OUT/results.json"
 jq -r '.truth[] | "truth \(.radar), min_coherence \(.min_coherence): right \(.right_share * 1000 | round / 10) % of \(.clear_truth_cells) cells; unaliased given h != 0 \(.unaliased_given_nonzero_share * 1000 | round / 10) %; aliased right \(.aliased_right_share * 1000 | round / 10) %, left at 0 \(.aliased_left_at_zero_share * 1000 | round / 10) %"' "$OUT/results.json"
+jq -r '.point_targets[] | "points \(.radar), \(.snr_db) dB: right \(.right_share * 1000 | round / 10) %, above the gate \(.above_gate) of \(.targets), of those right \(if .above_gate_right_share == null then "-" else (.above_gate_right_share * 1000 | round / 10 | tostring) end) %"' "$OUT/results.json"
 echo "wrote $OUT/results.json"

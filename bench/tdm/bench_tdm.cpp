@@ -1,6 +1,11 @@
-// Accuracy of TDM disambiguation against the simulator's paths (bench/tdm/alias_share.sh).
+// Accuracy of TDM disambiguation (bench/tdm/alias_share.sh).
 //
-//   bench_tdm DATASET [MIN_COHERENCE ...]
+//   bench_tdm DATASET [MIN_COHERENCE ...]     against the simulator's paths
+//   bench_tdm --points RADAR.json             on closed-form point targets, per SNR
+//
+// --points: per per-channel cell SNR, 8 cubes of 8 point targets (aliases -1, 0, +1 in turn, azimuths -50..41
+// deg, Doppler bins away from the edges) in unit noise; prints one JSON line per SNR with the share of targets
+// whose strongest cell got the right hypothesis, and the same share among the targets above the power gate.
 //
 // DATASET must hold frames/NNNNNN.paths.json (r2s2 dataset with output.paths). Each path lands in the
 // range-Doppler cell of its beat frequency and measured (wrapped) Doppler, with its true alias k; a signal
@@ -18,8 +23,10 @@
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
+#include "r2s2/core/point_targets.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/core/tdm.h"
+#include "r2s2/core/window.h"
 
 namespace {
 
@@ -30,13 +37,96 @@ struct Counts {
   long clear = 0, right = 0, unaliased = 0, unaliased_nonzero = 0, aliased = 0, aliased_right = 0, aliased_zero = 0;
 };
 
+constexpr double kPi = 3.14159265358979323846;
+
+// Cell amplitude and noise gains of the default (Hann) range-Doppler processing, for a given per-channel SNR.
+double amplitude_for_snr(const r2s2::RadarConfig& cfg, double snr_db) {
+  auto sum_sq = [](const std::vector<float>& w) {
+    double s = 0;
+    for (float v : w) s += static_cast<double>(v) * v;
+    return s;
+  };
+  const int S = cfg.waveform.samples_per_chirp, D = cfg.waveform.chirp_loops_per_frame;
+  const double noise = sum_sq(r2s2::make_window(r2s2::WindowSpec{r2s2::WindowKind::Hann}, S)) *
+                       sum_sq(r2s2::make_window(r2s2::WindowSpec{r2s2::WindowKind::Hann}, D));
+  const double tone = (cfg.waveform.sampling == r2s2::Sampling::Real ? 0.5 : 1.0) * S * D;
+  return std::sqrt(std::pow(10.0, snr_db / 10.0) * noise) / tone;
+}
+
+int point_targets(const std::string& radar_path) {
+  using namespace r2s2;
+  const RadarConfig cfg = load_radar_config(radar_path);
+  const int N = cfg.num_tx_in_order(), D = cfg.waveform.chirp_loops_per_frame, S = cfg.waveform.samples_per_chirp;
+  const double vres = cfg.velocity_resolution_mps(), vmax = cfg.max_velocity_mps();
+  const RangeDopplerProcessor proc(cfg);
+  const double gate = std::pow(10.0, TdmDisambiguationOptions{}.gate_db / 10.0);
+  for (double snr : {0.0, 3.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0}) {
+    int right = 0, total = 0, above = 0, above_right = 0;
+    for (int trial = 0; trial < 8; ++trial) {
+      std::vector<PointScatterer> ts;
+      std::vector<int> ks;
+      for (int i = 0; i < 8; ++i) {
+        PointScatterer t;
+        t.range_m = cfg.max_range_m() * (0.1 + 0.1 * i);
+        const int k = (trial + i) % 3 - 1;
+        t.velocity_mps = ((i * 5) % (D - 4) - D / 2 + 2) * vres + 2 * vmax * k;
+        t.azimuth_rad = (-50 + 13.0 * ((i * 3 + trial) % 8)) * kPi / 180;
+        t.amplitude = amplitude_for_snr(cfg, snr);
+        t.phase_rad = i;
+        ts.push_back(t);
+        ks.push_back(k);
+      }
+      PointTargetCubeOptions po;
+      po.noise_power = 1;
+      po.seed = static_cast<std::uint64_t>(100 + trial);
+      TdmDisambiguationSummary s;
+      const RangeDopplerCube rd = proc.process(point_target_cube(cfg, ts, po), &s);
+      const double mid = 0.5 * D * cfg.loop_period_s();
+      for (std::size_t i = 0; i < ts.size(); ++i) {
+        const PointScatterer& t = ts[i];
+        const double beat = 2 * cfg.waveform.chirp_slope_hz_per_s * (t.range_m + t.velocity_mps * mid) / kSpeedOfLight +
+                            2 * t.velocity_mps / cfg.wavelength_m();
+        const int rb = static_cast<int>(std::lround(beat / (cfg.waveform.sample_rate_hz / S)));
+        const int db = ((static_cast<int>(std::lround(t.velocity_mps / vres)) % D + D) % D + D / 2) % D;
+        double bp = -1;
+        int br = rb, bd = db;
+        for (int r = std::max(0, rb - 2); r <= std::min(static_cast<int>(rd.dim(1)) - 1, rb + 2); ++r)
+          for (int d = db - 1; d <= db + 1; ++d) {
+            const int dd = (d + D) % D;
+            double p = 0;
+            for (std::size_t c = 0; c < rd.dim(0); ++c)
+              p += std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(dd)));
+            if (p > bp) bp = p, br = r, bd = dd;
+          }
+        const bool ok = s.hypothesis(static_cast<std::size_t>(br), static_cast<std::size_t>(bd)) == ((ks[i] % N) + N) % N;
+        ++total;
+        right += ok;
+        if (bp / static_cast<double>(rd.dim(0)) > gate * s.noise_power) {
+          ++above;
+          above_right += ok;
+        }
+      }
+    }
+    nlohmann::ordered_json out;
+    out["radar"] = cfg.name;
+    out["snr_db"] = snr;
+    out["targets"] = total;
+    out["right_share"] = static_cast<double>(right) / total;
+    out["above_gate"] = above;
+    out["above_gate_right_share"] = above ? nlohmann::json(static_cast<double>(above_right) / above) : nlohmann::json(nullptr);
+    std::cout << out.dump() << "\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace r2s2;
   try {
+    if (argc == 3 && std::string(argv[1]) == "--points") return point_targets(argv[2]);
     if (argc < 2) {
-      std::cerr << "usage: bench_tdm DATASET [MIN_COHERENCE ...]\n";
+      std::cerr << "usage: bench_tdm DATASET [MIN_COHERENCE ...] | bench_tdm --points RADAR.json\n";
       return 2;
     }
     const std::string dir = argv[1];
