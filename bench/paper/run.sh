@@ -109,12 +109,7 @@ if [ "${DOCS:-1}" = 1 ]; then
     cat "$OUT/results.md"
     echo "<!-- bench/paper:end -->"
   } > "$OUT/results.docs.md"
-  python3 - "$ROOT/docs/results.md" "$OUT/results.docs.md" <<'PY'
-import sys
-doc, res = sys.argv[1], open(sys.argv[2]).read()
-text = open(doc).read()
-a, b = text.index("<!-- bench/paper:begin"), text.index("<!-- bench/paper:end -->") + len("<!-- bench/paper:end -->")
-open(doc, "w").write(text[:a] + res.rstrip("\n") + text[b:])
-PY
+  python3 "$ROOT/bench/replace_block.py" "$ROOT/docs/results.md" "$OUT/results.docs.md" \
+      "<!-- bench/paper:begin" "<!-- bench/paper:end -->"
   echo "updated $ROOT/docs/results.md" >&2
 fi

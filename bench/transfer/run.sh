@@ -97,11 +97,5 @@ PY
   done
   echo "<!-- results:end -->"
 } > "$OUT/results.md"
-python3 - "$DOC" "$OUT/results.md" <<'PY'
-import sys
-doc, res = sys.argv[1], open(sys.argv[2]).read()
-text = open(doc).read()
-a, b = text.index("<!-- results:begin"), text.index("<!-- results:end -->") + len("<!-- results:end -->")
-open(doc, "w").write(text[:a] + res.rstrip("\n") + text[b:])
-PY
+python3 "$ROOT/bench/replace_block.py" "$DOC" "$OUT/results.md" "<!-- results:begin" "<!-- results:end -->"
 echo "updated $DOC"
