@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/pipeline.h"
 #include "r2s2/core/point_targets.h"
@@ -21,6 +22,7 @@ namespace {
 
 struct DemoArgs {
   std::string out = "out/main", radar;
+  std::string shipped_model;  // pretrained checkpoint shown beside the short run; empty = none
   int threads = 0;
   bool quick = false;  // smallest scale, for the report test
 };
@@ -147,27 +149,74 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   eo.quiet = true;
   const train::EvalSummary es = train::evaluate(eo);
   timings.push_back({"evaluation", fmt(seconds_since(t0), 1)});
+  // 3b. The shipped pretrained model on the same validation frames (its training never saw them: the
+  // demo's dataset is bench/paper's small one, whose validation scenes the shipped model was validated on).
+  train::EvalSummary shipped;
+  bool with_shipped = !a.shipped_model.empty();
+  if (with_shipped) {
+    if (!std::filesystem::is_regular_file(a.shipped_model))
+      throw Error(a.shipped_model + ": shipped model not found (models/ is part of the repository, and "
+                  "bash bench/models/train.sh remakes it; --shipped-model '' runs the job without it)");
+    const std::string diff = train::ula_layout_difference(train::read_checkpoint_info(a.shipped_model).radar, radar);
+    if (!diff.empty()) {
+      std::cout << "demo: shipped model " << a.shipped_model << " skipped: radar " << radar.name << " differs (" << diff
+                << ")\n";
+      with_shipped = false;
+    }
+  }
+  if (with_shipped) {
+    t0 = std::chrono::steady_clock::now();
+    train::EvalOptions so = eo;
+    so.model_path = a.shipped_model;
+    so.out_dir = a.out + "/eval_shipped";
+    so.image_frames = a.quick ? 1 : 3;
+    so.baselines = false;  // the same baselines as above
+    shipped = train::evaluate(so);
+    timings.push_back({"evaluation (shipped model)", fmt(seconds_since(t0), 1)});
+  }
   report.heading("Reconstruction metrics (validation split)");
   std::vector<std::vector<std::string>> rows;
-  for (const auto& m : es.methods)
-    rows.push_back({m.name, fmt(m.rd_l1, 3), fmt(m.rd_l1_cell, 3), fmt(m.signal_rd_l1, 3), fmt(m.rd_psnr_db, 2),
-                    fmt(m.bf_l1, 3), fmt(m.signal_bf_l1, 3), fmt(m.bf_psnr_db, 2)});
+  auto row = [](const std::string& name, const train::MethodMetrics& m) {
+    return std::vector<std::string>{name, fmt(m.rd_l1, 3), fmt(m.rd_l1_cell, 3), fmt(m.signal_rd_l1, 3),
+                                    fmt(m.rd_psnr_db, 2), fmt(m.bf_l1, 3), fmt(m.signal_bf_l1, 3), fmt(m.bf_psnr_db, 2)};
+  };
+  if (with_shipped) rows.push_back(row("shipped model (" + std::filesystem::path(a.shipped_model).stem().string() + ")",
+                                       shipped.methods.front()));
+  for (const auto& m : es.methods) rows.push_back(row(m.name == "model" ? "short run (this job)" : m.name, m));
   report.table({"method", "RD L1", "RD L1 cell", "signal RD L1", "RD PSNR (dB)", "BF L1", "signal BF L1",
                 "BF PSNR (dB)"},
                rows,
                std::to_string(es.frames) + " frames; L1 is paper eq. 3 as a ratio of norms (cell: per-cell reading; "
                "signal: over cells 10 dB above the noise), lower is better; PSNR higher is better; oracle_gated is "
                "the headroom (eval/metrics.json has every figure with its 95 % interval)");
-  std::vector<std::string> imgs, caps;
-  for (const auto& e : std::filesystem::directory_iterator(eo.out_dir + "/frames"))
-    if (e.path().extension() == ".png") imgs.push_back(rel(e.path().string(), a.out));
-  std::sort(imgs.begin(), imgs.end());
-  for (const auto& i : imgs) caps.push_back(std::filesystem::path(i).stem().string());
-  if (!imgs.empty()) report.images(imgs, caps);
+  // Per rendered frame: range-azimuth and bird's-eye images of the input, completed and full arrays.
+  auto frame_images = [&](const std::string& eval_dir, const std::string& who) {
+    std::vector<std::string> stems;
+    for (const auto& e : std::filesystem::directory_iterator(eval_dir + "/frames")) {
+      const std::string f = e.path().filename().string();
+      const auto cut = f.find("_ra_input.png");
+      if (cut != std::string::npos) stems.push_back(f.substr(0, cut));
+    }
+    std::sort(stems.begin(), stems.end());
+    for (const auto& stem : stems) {
+      std::vector<std::string> imgs, caps;
+      for (const char* view : {"ra", "bev"})
+        for (const auto& [part, what] : {std::pair<const char*, const char*>{"input", "input (4 channels)"},
+                                         {"pred", "completed"}, {"label", "full array (16 channels)"}}) {
+          imgs.push_back(rel(eval_dir + "/frames/" + stem + "_" + view + "_" + part + ".png", a.out));
+          caps.push_back("frame " + stem + ", " + (std::string(view) == "ra" ? "range-azimuth" : "bird's-eye") + ", " +
+                         what + (std::string(part) == "pred" ? " by the " + who : ""));
+        }
+      report.images(imgs, caps);
+    }
+  };
+  if (with_shipped) frame_images(a.out + "/eval_shipped", "shipped model");
+  frame_images(eo.out_dir, "short run");
 
-  // 4. Measured angular resolution with the trained model.
+  // 4. Measured angular resolution with the shipped model (else the short run).
   t0 = std::chrono::steady_clock::now();
-  train::Reconstructor model(ts.best_path, threads);
+  train::Reconstructor model(with_shipped ? a.shipped_model : ts.best_path, threads);
+  model.check_radar(radar, a.radar);
   ResolutionOptions ro;
   ro.snr_db.clear();  // element-wise: GCC 12 warns falsely (-Warray-bounds) on this vector copy
   for (double snr : sc.snr_db) ro.snr_db.push_back(snr);
@@ -181,7 +230,8 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   const std::vector<bool> known = model.default_known();
   for (int c = 0; c < static_cast<int>(known.size()); ++c)
     if (known[c]) ro.input_channels.push_back(c);
-  const ResolutionSummary rs = measure_angular_resolution(radar, ro, model.completer(), "model");
+  const ResolutionSummary rs =
+      measure_angular_resolution(radar, ro, model.completer(), with_shipped ? "shipped_model" : "model");
   write_resolution_outputs(a.out + "/resolution", rs);
   timings.push_back({"resolution study", fmt(seconds_since(t0), 1)});
   report.heading("Angular resolution (two reflectors, resolved in >= 90% of trials)");
@@ -194,7 +244,10 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   }
   std::vector<std::string> res_head = {"method"};
   std::string res_caption = "SNR " + fmt(rs.reference_snr_db, 0) + " dB, " + std::to_string(sc.trials) +
-                            " trials per separation, min separation in deg.";
+                            " trials per separation, min separation in deg." +
+                            std::string(with_shipped ? " The model row is the shipped model; the short run is not "
+                                                       "measured here (r2s2 resolution --model RUN/best.pt does it)."
+                                                     : "");
   for (const auto& cond : rs.conditions) {
     res_head.push_back(cond.name);
     res_caption += " " + cond.name + ": " + cond.description + ".";
@@ -219,6 +272,11 @@ void add_demo(CLI::App& app) {
   cmd->add_option("--radar", a->radar, "Radar config JSON")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads (0 = all cores)")->capture_default_str();
   cmd->add_flag("--quick", a->quick, "Smallest scale (about a minute): for tests of the report");
+  a->shipped_model = std::string(R2S2_SOURCE_DIR) + "/models/paper-16ch-superres.pt";
+  cmd->add_option("--shipped-model", a->shipped_model,
+                  "Pretrained checkpoint evaluated beside the short run and used in the resolution study "
+                  "(empty = none)")
+      ->capture_default_str();
   cmd->callback([a] {
     make_directories(a->out);
     HtmlReport report("r2s2 main job");

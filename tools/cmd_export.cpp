@@ -1,4 +1,5 @@
 // `r2s2 export-weights`: a checkpoint's model weights as a torch.load-able {name: tensor} dict.
+// `r2s2 export-model`: the checkpoint without its optimizer state, the inference form models/ ships.
 #ifdef R2S2_HAVE_TRAIN
 #include <iostream>
 
@@ -20,7 +21,22 @@ void add_export(CLI::App& app) {
   });
 }
 
+void add_export_model(CLI::App& app) {
+  auto* cmd = app.add_subcommand("export-model",
+                                 "Write a checkpoint without its optimizer state (for eval, infer, resolution, --init)");
+  auto model = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  cmd->add_option("--model", *model, "Checkpoint")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", *out, "Output checkpoint (.pt)")->required();
+  cmd->callback([model, out] {
+    train::export_model(*model, *out);
+    const train::CheckpointInfo info = train::read_checkpoint_info(*out);
+    std::cout << *out << ": " << info.parameters << " parameters, epoch " << info.epoch << ", radar "
+              << info.radar.name << "\n";
+  });
+}
+
 RegisterCommand reg("export-weights", add_export);
+RegisterCommand reg_model("export-model", add_export_model);
 
 }  // namespace
 }  // namespace r2s2::tools

@@ -22,27 +22,35 @@ def main():
         p.add_argument(k, required=True)
     p.add_argument("--data-seed", type=int, required=True)
     p.add_argument("--note", default="")
+    p.add_argument("--pretrain-run", default="", help="run the model was fine-tuned from (its time counts too)")
     a = p.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     commit = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
                            capture_output=True, text=True).stdout.strip() != ""
-    seconds, epochs = 0.0, 0
-    with open(os.path.join(a.run, "metrics.jsonl")) as f:
-        for line in f:
-            r = json.loads(line)
-            if r.get("type") == "epoch":
-                seconds += r["seconds"]
-                epochs += 1
+    def run_time(run):
+        seconds, epochs = 0.0, 0
+        with open(os.path.join(run, "metrics.jsonl")) as f:
+            for line in f:
+                r = json.loads(line)
+                if r.get("type") == "epoch":
+                    seconds += r["seconds"]
+                    epochs += 1
+        return seconds, epochs
+
+    seconds, epochs = run_time(a.run)
+    pre_seconds, pre_epochs = run_time(a.pretrain_run) if a.pretrain_run else (0.0, 0)
     metrics = json.load(open(os.path.join(a.eval, "metrics.json")))
     manifest = json.load(open(os.path.join(a.data, "manifest.json")))
     card = {
         "name": a.name,
         "checkpoint": a.name + ".pt",
+        "task": metrics.get("task"),
         "command": a.command,
         "data_seed": a.data_seed,
         "commit": commit + ("-dirty" if dirty else ""),
-        "training": {"epochs": epochs, "seconds": round(seconds, 1),
+        "training": {"epochs": epochs, "seconds": round(seconds + pre_seconds, 1),
+                     "pretrain_epochs": pre_epochs, "pretrain_seconds": round(pre_seconds, 1),
                      "machine": f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}"},
         "config": json.load(open(os.path.join(a.run, "config.json"))),
         "validation": metrics,

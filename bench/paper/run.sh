@@ -7,13 +7,20 @@
 #   SCALE      small (what docs/results.md reports) or paper (larger; documented, not run here)
 #   OUT_DIR    default: BUILD_DIR/bench-paper-SCALE. A rerun reuses the dataset and finished runs.
 # Environment: THREADS (default 2), OMP_WAIT_POLICY (default PASSIVE, see docs/training.md), DOCS (default 1:
-#   rewrite the generated part of docs/results.md, between its bench/paper markers; 0 = leave the docs alone).
+#   rewrite the generated part of docs/results.md, between its bench/paper markers; 0 = leave the docs alone),
+#   RECIPE (default paper: the training config configs/train/RECIPE.json every run starts from; a recipe other
+#   than paper writes its own block of docs/results.md, between bench/paper[RECIPE] markers, and its default
+#   OUT_DIR is BUILD_DIR/bench-paper-SCALE-RECIPE; it reuses BUILD_DIR/bench-paper-SCALE/data when present).
 set -euo pipefail
 
 BUILD_DIR=${1:-build}
 SCALE=${2:-small}
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
-OUT=${3:-$BUILD_DIR/bench-paper-$SCALE}
+RECIPE=${RECIPE:-paper}
+CONFIG="$ROOT/configs/train/$RECIPE.json"
+[ -f "$CONFIG" ] || { echo "no training recipe $CONFIG" >&2; exit 1; }
+if [ "$RECIPE" = paper ]; then SUFFIX=""; MARK="bench/paper"; else SUFFIX="-$RECIPE"; MARK="bench/paper[$RECIPE]"; fi
+OUT=${3:-$BUILD_DIR/bench-paper-$SCALE$SUFFIX}
 THREADS=${THREADS:-2}
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 R2S2="$BUILD_DIR/tools/r2s2"
@@ -34,10 +41,14 @@ MAX_MISSING=8
 mkdir -p "$OUT/configs" "$OUT/runs" "$OUT/eval"
 start=$(date +%s)
 DATA="$OUT/data"
+# Another recipe at the same scale trains on the very same frames: share the dataset instead of simulating again.
+if [ -n "$SUFFIX" ] && [ ! -e "$DATA" ] && [ -f "$BUILD_DIR/bench-paper-$SCALE/data/manifest.json" ]; then
+  ln -s "$(cd "$BUILD_DIR/bench-paper-$SCALE/data" && pwd)" "$DATA"
+fi
 LOG="$OUT/commands.log"
 run() { echo "+ $*" | tee -a "$LOG" >&2; /usr/bin/time -f "  %e s wall" -a -o "$LOG" "$@"; }
 
-echo "scale $SCALE: $SCENES scenes x $FRAMES frames (urban,highway), val fraction $VAL_FRACTION," \
+echo "recipe $RECIPE ($CONFIG), scale $SCALE: $SCENES scenes x $FRAMES frames (urban,highway), val fraction $VAL_FRACTION," \
      "$EPOCHS epochs, batch $BATCH, threads $THREADS" | tee -a "$LOG"
 
 # 1. Dataset: procedural urban + highway scenes, simulated with the paper radar, split by scene.
@@ -45,25 +56,30 @@ run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban
     --scenes "$SCENES" --frames-per-scene "$FRAMES" --frame-rate "$FRAME_RATE" --val-fraction "$VAL_FRACTION" \
     --seed "$DATA_SEED" --out "$DATA" --threads "$THREADS" --quiet
 
-# 2. One config per run, from configs/train/paper.json; only task, loss switches, epochs, batch and the
-#    learning-rate schedule change.
-#    name task loss(full|rd)
-RUNS="superres superres full
-superres_rd superres rd
-sparse sparse full
-sparse_rd sparse rd
-missing missing full"
-while read -r name task loss; do
-  python3 - "$ROOT/configs/train/paper.json" "$OUT/configs/$name.json" "$task" "$loss" "$EPOCHS" "$BATCH" \
-      "$MAX_MISSING" "$LR" <<'PY'
+# 2. One config per run, from the recipe; only task, loss switches, epochs, batch and the learning-rate
+#    schedule change (the paper recipe takes the scale's schedule; another recipe keeps its own learning rates
+#    and batch size, which were chosen for it).
+#    name task loss(full|rd) energy(map|cell)
+RUNS="superres superres full map
+superres_rd superres rd map
+superres_cell superres full cell
+sparse sparse full map
+sparse_rd sparse rd map
+sparse_cell sparse full cell
+missing missing full map"
+while read -r name task loss energy; do
+  python3 - "$CONFIG" "$OUT/configs/$name.json" "$task" "$loss" "$EPOCHS" "$BATCH" \
+      "$MAX_MISSING" "$LR" "$RECIPE" "$energy" <<'PY'
 import json, sys
-src, dst, task, loss, epochs, batch, max_missing, lr = sys.argv[1:]
+src, dst, task, loss, epochs, batch, max_missing, lr, recipe, energy = sys.argv[1:]
 c = json.load(open(src))
-c["optimizer"]["lr_start"], c["optimizer"]["lr_end"] = (float(v) for v in lr.split(":"))
+if recipe == "paper":
+    c["optimizer"]["lr_start"], c["optimizer"]["lr_end"] = (float(v) for v in lr.split(":"))
+    c["batch_size"] = int(batch)
+c["loss"]["energy"] = energy
 c["task"]["name"] = task
 c["task"]["max_missing"] = int(max_missing)
 c["epochs"] = int(epochs)
-c["batch_size"] = int(batch)
 if loss == "rd":  # Table 1's "L_rd only": switch off every beamformer term
     for k in ("bf_rec", "bf_energy", "bf_tv"):
         c["loss"][k] = 0.0
@@ -72,7 +88,7 @@ PY
 done <<< "$RUNS"
 
 # 3. Train each model (skipped when its run finished before).
-while read -r name task loss; do
+while read -r name task loss energy; do
   if [ -f "$OUT/runs/$name/done" ]; then echo "reuse $OUT/runs/$name" >&2; continue; fi
   rm -rf "$OUT/runs/$name"
   run "$R2S2" train --data "$DATA" --task "$task" --config "$OUT/configs/$name.json" --out "$OUT/runs/$name" \
@@ -82,7 +98,7 @@ done <<< "$RUNS"
 
 # 4. Evaluate on the validation split against the baselines and the oracle_gated reference (every figure with its
 #    95 % bootstrap interval over scenes; docs/training.md, "Metrics").
-for name in superres superres_rd sparse sparse_rd; do
+for name in superres superres_rd superres_cell sparse sparse_rd sparse_cell; do
   run "$R2S2" eval --model "$OUT/runs/$name/best.pt" --data "$DATA" --split val --out "$OUT/eval/$name" \
       --images 1 --threads "$THREADS"
 done
@@ -101,15 +117,15 @@ cat "$OUT/results.md"
 if [ "${DOCS:-1}" = 1 ]; then
   elapsed=$(( $(date +%s) - start ))
   {
-    echo "<!-- bench/paper:begin (written by bench/paper/run.sh; do not edit by hand) -->"
-    echo "Measured $(date -u +%Y-%m-%d) with \`bash bench/paper/run.sh $BUILD_DIR $SCALE\` on $(nproc) cores" \
+    echo "<!-- $MARK:begin (written by bench/paper/run.sh; do not edit by hand) -->"
+    echo "Measured $(date -u +%Y-%m-%d) with \`RECIPE=$RECIPE bash bench/paper/run.sh $BUILD_DIR $SCALE\` on $(nproc) cores" \
          "($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), threads $THREADS; this run took" \
          "${elapsed} s (steps already finished in OUT are reused and not counted)."
     echo
     cat "$OUT/results.md"
-    echo "<!-- bench/paper:end -->"
+    echo "<!-- $MARK:end -->"
   } > "$OUT/results.docs.md"
   python3 "$ROOT/bench/replace_block.py" "$ROOT/docs/results.md" "$OUT/results.docs.md" \
-      "<!-- bench/paper:begin" "<!-- bench/paper:end -->"
+      "<!-- $MARK:begin" "<!-- $MARK:end -->"
   echo "updated $ROOT/docs/results.md" >&2
 fi

@@ -116,7 +116,8 @@ def training_line(run):
 
 out = ["### Training runs", "",
        "| run | epochs | last train loss | best val loss | train time (s) |", "|---|---|---|---|---|"]
-for run in ["superres", "superres_rd", "sparse", "sparse_rd", "missing"]:
+RUNS = ["superres", "superres_rd", "superres_cell", "sparse", "sparse_rd", "sparse_cell", "missing"]
+for run in RUNS:
     out.append(training_line(run))
 out += ["", "Validation losses are each run's own loss, so they are not comparable across loss settings.", ""]
 
@@ -143,11 +144,35 @@ for k in range(1, max_missing + 1):
 out += ["Model beats every competitor in both BF L1 (paper reading) and BF PSNR, per number missing: " +
         ", ".join(wins), ""]
 
+def direction(a, b, key, fmt):
+    """How run b's model compares with run a's in one figure, with whether their 95 % intervals overlap."""
+    va, vb = a.get(key), b.get(key)
+    if va is None or vb is None:
+        return "undefined"
+    lower_better = not key.endswith("psnr_db")
+    better = vb < va if lower_better else vb > va
+    ca, cb = a.get(key + "_ci95") or [None, None], b.get(key + "_ci95") or [None, None]
+    if None in ca or None in cb:
+        sep = "no intervals"
+    else:
+        sep = "intervals overlap" if ca[0] <= cb[1] and cb[0] <= ca[1] else "intervals apart"
+    return "%s (%s -> %s; %s)" % ("better" if better else "worse", fmt % va, fmt % vb, sep)
+
+
+ABLATIONS = [("_rd", "L_rd only", "", "L_rd + L_bf"), ("_cell", "cell energy", "", "map energy")]
 out += ["### Loss ablation (Table 1 rows, validation split)", "",
         "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]
 for task in ["superres", "sparse"]:
-    for run, loss in [(task + "_rd", "L_rd only"), (task, "L_rd + L_bf")]:
+    for run, loss in [(task + "_rd", "L_rd only, map energy"), (task + "_cell", "L_rd + L_bf, cell energy"),
+                      (task, "L_rd + L_bf, map energy")]:
         v = load(run)["methods"]["model"]
         out.append("| %s | %s | " % (task, loss) + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
+out += ["", "Direction of each change (from the first setting to the second, model rows):", ""]
+for task in ["superres", "sparse"]:
+    for a_sfx, a_name, b_sfx, b_name in ABLATIONS:
+        a, b = load(task + a_sfx)["methods"]["model"], load(task + b_sfx)["methods"]["model"]
+        out.append("- %s, %s -> %s: " % (task, a_name, b_name) + "; ".join(
+            "%s %s" % (head, direction(a, b, key, fmt)) for key, head, fmt in METRICS
+            if key in ("bf_l1", "signal_bf_l1", "bf_psnr_db")))
 out.append("")
 print("\n".join(out))

@@ -1,4 +1,5 @@
 #include "checkpoint_io.h"
+#include "model.h"
 
 #include <torch/csrc/jit/serialization/pickle.h>
 
@@ -196,6 +197,33 @@ void export_weights(const std::string& checkpoint_path, const std::string& out_p
   auto d = detail::load_checkpoint(checkpoint_path, true);
   auto bytes = detail::pickle_tensor_dict(d.model);
   write_file_atomic(out_path, bytes.data(), bytes.size());
+}
+
+void export_model(const std::string& checkpoint_path, const std::string& out_path) {
+  auto d = detail::load_checkpoint(checkpoint_path, true);
+  d.optimizer.clear();
+  d.adam_step = 0;
+  detail::save_checkpoint(out_path, d);
+}
+
+void write_untrained_checkpoint(const std::string& checkpoint_path, const std::string& out_path, std::uint64_t seed) {
+  auto d = detail::load_checkpoint(checkpoint_path, true);
+  detail::ModelSpec spec;
+  spec.ula_channels = d.info.ula_channels;
+  spec.input_positions = d.info.partition.model_inputs;
+  spec.config = d.info.config.model;
+  torch::manual_seed(seed);
+  detail::R2S2Net net(spec);
+  d.model = detail::module_state(*net);
+  d.optimizer.clear();
+  d.adam_step = 0;
+  d.info.epochs.clear();
+  d.info.step_losses.clear();
+  d.info.epoch = 0;
+  d.info.global_step = 0;
+  d.info.best_epoch = 0;
+  d.info.best_val_loss = std::numeric_limits<double>::quiet_NaN();
+  detail::save_checkpoint(out_path, d);
 }
 
 }  // namespace r2s2::train

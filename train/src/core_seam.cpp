@@ -136,7 +136,14 @@ BirdsEye birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int n
   BevOptions o;
   o.fill = std::numeric_limits<float>::quiet_NaN();
   const BevImage img = polar_to_cartesian(ra, radar.range_resolution_m(), azimuth, o);
-  return {img.image, img.x_min_m, img.x_max_m, img.y_min_m, img.y_max_m};
+  BirdsEye out{img.image, img.x_min_m, img.x_max_m, img.y_min_m, img.y_max_m, {}, 0, 0, 0};
+  out.range_azimuth = Array2<float>(ra.rows(), ra.cols(), 0.0f);
+  for (std::size_t r = 0; r < ra.rows(); ++r)
+    std::copy(&ra(r, 0), &ra(r, 0) + ra.cols(), &out.range_azimuth(ra.rows() - 1 - r, 0));
+  constexpr double kDeg = 57.29577951308232;
+  if (!azimuth.empty()) out.az_min_deg = azimuth.front() * kDeg, out.az_max_deg = azimuth.back() * kDeg;
+  out.range_max_m = static_cast<double>(ranges) * radar.range_resolution_m();
+  return out;
 }
 
 double max_db(const Array2<float>& power) {

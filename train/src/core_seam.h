@@ -67,6 +67,10 @@ void write_power_map(const std::string& path, const Array2<float>& power, const 
 struct BirdsEye {
   Array2<float> power;
   double x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // m
+  // The range-azimuth power it was resampled from: rows range (far range first, as images show it), columns
+  // increasing azimuth from az_min_deg to az_max_deg; range_max_m is the far edge of the top row.
+  Array2<float> range_azimuth;
+  double az_min_deg = 0, az_max_deg = 0, range_max_m = 0;
 };
 BirdsEye birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int nfft);
 

@@ -62,8 +62,21 @@ MapPlot bev_plot(const BirdsEye& b, const std::string& title) {
   return p;
 }
 
-// Bird's-eye images of the input array (zeros where not measured), the completed and the label array on
-// one colour scale (the label's peak), and range-Doppler maps of the predicted channels.
+MapPlot range_azimuth_plot(const BirdsEye& b, const std::string& title) {
+  MapPlot p;
+  p.title = title;
+  p.x_label = "azimuth (deg)";
+  p.y_label = "range (m)";
+  p.x_min = b.az_min_deg;
+  p.x_max = b.az_max_deg;
+  p.y_min = 0;
+  p.y_max = b.range_max_m;
+  return p;
+}
+
+// Range-azimuth and bird's-eye images of the input array (zeros where not measured), the completed and the
+// label array, completed and label on one colour scale (the label's peak), and range-Doppler maps of the
+// predicted channels.
 void render_frame(const std::string& prefix, const RangeDopplerCube& input, const RangeDopplerCube& pred,
                   const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft,
                   const RadarConfig& radar, const std::string& tag) {
@@ -79,6 +92,16 @@ void render_frame(const std::string& prefix, const RangeDopplerCube& input, cons
   p.use_max_db = true;
   p.max_db = top;
   write_power_map(prefix + "_bev_label.png", bl.power, p);
+  write_power_map(prefix + "_ra_input.png", bi.range_azimuth, range_azimuth_plot(bi, tag + " input array"));
+  const double ra_top = max_db(bl.range_azimuth);
+  MapPlot q = range_azimuth_plot(bp, tag + " predicted");
+  q.use_max_db = true;
+  q.max_db = ra_top;
+  write_power_map(prefix + "_ra_pred.png", bp.range_azimuth, q);
+  q = range_azimuth_plot(bl, tag + " label");
+  q.use_max_db = true;
+  q.max_db = ra_top;
+  write_power_map(prefix + "_ra_label.png", bl.range_azimuth, q);
   if (label_channels.empty()) return;
   MapPlot rd;
   rd.x_label = "velocity (m/s)";

@@ -231,6 +231,9 @@ TrainSummary train_model(const TrainOptions& opt) {
   if (opt.resume) {
     if (!file_exists(last_path)) throw Error(last_path + ": nothing to resume (no last.pt in the run directory)");
     resumed = load_checkpoint(last_path);
+    if (resumed.optimizer.empty())
+      throw Error(last_path + ": holds no optimizer state (an exported model, r2s2 export-model); it cannot be "
+                  "resumed: start a new run from it with --init");
     if (opt.config_given && !same_except_run_length(opt.config, resumed.info.config))
       throw Error("resume: the given training config differs from the run's (" + opt.out_dir +
                   "/config.json); only epochs and threads may change on resume");

@@ -50,4 +50,13 @@ CheckpointInfo read_checkpoint_info(const std::string& path);
 // Writes the checkpoint's model weights as a torch.load-able {name: tensor} dict (atomic).
 void export_weights(const std::string& checkpoint_path, const std::string& out_path);
 
+// Writes an inference checkpoint, the form models/ ships: the same file without the optimizer state (about a
+// third of the size). eval, infer, resolution and --init read it; --resume refuses it. Atomic.
+void export_model(const std::string& checkpoint_path, const std::string& out_path);
+
+// Writes the untrained control of a checkpoint: the same configuration, radar and partition, with the model
+// initialised from `seed` as a training run starts, and no optimizer state. Tests use it to show that a check
+// a trained model passes fails without the training. Atomic.
+void write_untrained_checkpoint(const std::string& checkpoint_path, const std::string& out_path, std::uint64_t seed);
+
 }  // namespace r2s2::train

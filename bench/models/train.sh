@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# Trains the pretrained models that models/ ships and writes each one's card (models/NAME.json):
+#   paper-16ch-superres, paper-16ch-sparse, paper-16ch-missing
+#       on bench/paper's small dataset (24 procedural scenes, data seed 1), validated on its held-out scenes;
+#   awr1843-usrr-superres, awr1843-usrr-sparse
+#       pretrained on bench/transfer's simulated awr1843-usrr dataset (hardware fitted to real-train), then
+#       fine-tuned on the shared road recording's training frames only (0..33), validated on frames 34..48.
+# Each model is the run's best checkpoint without its optimizer state (r2s2 export-model).
+#
+# Usage: bash bench/models/train.sh [BUILD_DIR]        (default build)
+# Environment: RECIPE (default local: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
+#   FINETUNE_EPOCHS (default 10), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
+#   names, space separated; default all five). Reruns skip finished runs. Needs the datasets of
+#   bench/paper/run.sh (small) and bench/transfer/run.sh; it makes them with those scripts' own commands when
+#   they are absent.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+BUILD_DIR=${1:-build}
+R2S2="$BUILD_DIR/tools/r2s2"
+[ -x "$R2S2" ] || { echo "no $R2S2: build first (bash scripts/build.sh)" >&2; exit 1; }
+RECIPE=${RECIPE:-local}
+CONFIG="$ROOT/configs/train/$RECIPE.json"
+THREADS=${THREADS:-2}
+FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-10}
+WORK=${WORK:-$BUILD_DIR/models-train}
+MODELS=${MODELS:-"paper-16ch-superres paper-16ch-sparse paper-16ch-missing awr1843-usrr-superres awr1843-usrr-sparse"}
+REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+mkdir -p "$WORK" "$ROOT/models"
+LOG="$WORK/commands.log"
+run() { echo "+ $*" | tee -a "$LOG" >&2; "$@"; }
+
+PAPER_DATA="$BUILD_DIR/bench-paper-small/data"
+DATA_SEED=1
+if [ ! -f "$PAPER_DATA/manifest.json" ]; then  # the dataset step of bench/paper/run.sh (small)
+  run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway --scenes 24 \
+      --frames-per-scene 8 --frame-rate 2 --val-fraction 0.25 --seed "$DATA_SEED" --out "$PAPER_DATA" \
+      --threads "$THREADS" --quiet
+fi
+TRANSFER="$BUILD_DIR/transfer-bench"
+needs_real=0
+for name in $MODELS; do case "$name" in awr1843-*) needs_real=1 ;; esac; done
+if [ "$needs_real" = 1 ] && [ ! -f "$TRANSFER/sim/manifest.json" ]; then
+  echo "no $TRANSFER/sim: run bench/transfer/run.sh first (it imports the recording and simulates the fit)" >&2
+  exit 1
+fi
+
+# config NAME TASK [EPOCHS]: the recipe with the task (and epochs) set, in WORK/NAME.json.
+config() {
+  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" <<'PY'
+import json, sys
+src, dst, task, epochs = sys.argv[1:]
+c = json.load(open(src))
+c["task"]["name"] = task
+if epochs:
+    c["epochs"] = int(epochs)
+json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
+PY
+}
+
+# train NAME DATA TASK [INIT] [EPOCHS]: one run into WORK/runs/NAME (skipped when finished before).
+train() {
+  local name=$1 data=$2 task=$3 init=${4:-} epochs=${5:-${EPOCHS:-}}
+  [ -f "$WORK/runs/$name/done" ] && return 0
+  rm -rf "$WORK/runs/$name"
+  config "$name" "$task" "$epochs"
+  local extra=()
+  [ -n "$init" ] && extra=(--init "$init")
+  run "$R2S2" train --data "$data" --task "$task" --config "$WORK/$name.json" --out "$WORK/runs/$name" \
+      --threads "$THREADS" --no-progress "${extra[@]}"
+  touch "$WORK/runs/$name/done"
+}
+
+# ship NAME DATA SPLIT COMMAND [PRETRAIN_RUN]: export, evaluate on DATA's SPLIT, write the card.
+ship() {
+  local name=$1 data=$2 split=$3 command=$4 pre=()
+  [ -n "${5:-}" ] && pre=(--pretrain-run "$5")
+  run "$R2S2" export-model --model "$WORK/runs/$name/best.pt" --out "$ROOT/models/$name.pt"
+  rm -rf "$WORK/eval/$name"
+  run "$R2S2" eval --model "$ROOT/models/$name.pt" --data "$data" --split "$split" --out "$WORK/eval/$name" \
+      --images 0 --threads "$THREADS"
+  run python3 "$ROOT/bench/models/card.py" --name "$name" --run "$WORK/runs/$name" --eval "$WORK/eval/$name" \
+      --data "$data" --data-seed "$DATA_SEED" --command "$command" --out "$ROOT/models/$name.json" "${pre[@]}"
+}
+
+for name in $MODELS; do
+  case "$name" in
+    paper-16ch-*)
+      task=${name#paper-16ch-}
+      train "$name" "$PAPER_DATA" "$task"
+      ship "$name" "$PAPER_DATA" val "RECIPE=$RECIPE MODELS=$name bash bench/models/train.sh"
+      ;;
+    awr1843-usrr-*)
+      task=${name#awr1843-usrr-}
+      train "$name-sim" "$TRANSFER/sim" "$task"
+      train "$name" "$TRANSFER/real_train" "$task" "$WORK/runs/$name-sim/best.pt" "$FINETUNE_EPOCHS"
+      # Validated on the recording's held-out later frames (34..48), never seen in training.
+      ship "$name" "$TRANSFER/real_test" all "RECIPE=$RECIPE MODELS=$name bash bench/models/train.sh" \
+           "$WORK/runs/$name-sim"
+      ;;
+    *) echo "unknown model name $name" >&2; exit 1 ;;
+  esac
+done
+ls -la "$ROOT/models"
