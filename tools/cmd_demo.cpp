@@ -23,20 +23,21 @@ namespace {
 struct DemoArgs {
   std::string out = "out/main", radar;
   std::string shipped_model;  // pretrained checkpoint shown beside the short run; empty = none
+  std::string recipe;         // training config of the short run
   int threads = 0;
   bool quick = false;  // smallest scale, for the report test
 };
 
 // The main job's scale: default (under 10 minutes on 2 cores) and --quick (the report test).
 struct DemoScale {
-  int scenes, frames_per_scene, epochs, batch_size, trials;
+  int scenes, frames_per_scene, epochs, trials;
   double min_sep_deg, max_sep_deg, coarse_step_deg, precision_deg;  // resolution search (core/resolution.h)
   std::vector<double> snr_db;
 };
 
 DemoScale scale_for(bool quick) {
-  if (quick) return {2, 2, 1, 16, 3, 6.0, 60.0, 18.0, 6.0, {30.0}};
-  return {24, 8, 20, 8, 100, 1.0, 60.0, 5.0, 0.5, {30.0}};
+  if (quick) return {2, 2, 1, 3, 6.0, 60.0, 18.0, 6.0, {30.0}};
+  return {24, 8, 10, 100, 1.0, 60.0, 5.0, 0.5, {30.0}};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -122,19 +123,19 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   train::TrainOptions to;
   to.dataset_dir = job.out_dir;
   to.out_dir = a.out + "/run";
+  // The shipped models' recipe (docs/training.md, "Recipe and ablation"), trained from scratch here.
+  to.config = train::load_train_config(a.recipe);
   to.config.task.kind = train::TaskKind::SuperResolution;
   to.config.task.input_count = 4;
   to.epochs = sc.epochs;
-  to.config.batch_size = sc.batch_size;
-  // A short run takes larger steps than the paper's 3.141e-4 (which assumes 30 epochs of thousands of frames).
-  to.config.optimizer.lr_start = 1e-3;
-  to.config.optimizer.lr_end = 1e-6;
   to.threads = threads;
   to.progress = false;
   const train::TrainSummary ts = train::train_model(to);
   timings.push_back({"training", fmt(seconds_since(t0), 1)});
   report.heading("Training (R2-S2, central 4 of 16 channels predict the outer 12)");
-  report.paragraph(std::to_string(ts.parameters) + " parameters, " + std::to_string(ts.epochs_completed) + " epochs, best epoch " +
+  report.paragraph("A short run from scratch with the shipped models' recipe (" +
+                   std::filesystem::path(a.recipe).filename().string() + "): " + std::to_string(ts.parameters) +
+                   " parameters, " + std::to_string(ts.epochs_completed) + " epochs, best epoch " +
                    std::to_string(ts.best_epoch) + " on the validation split.");
   report.images({"run/loss_curve.png"}, {"loss curve"});
 
@@ -273,6 +274,8 @@ void add_demo(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "Threads (0 = all cores)")->capture_default_str();
   cmd->add_flag("--quick", a->quick, "Smallest scale (about a minute): for tests of the report");
   a->shipped_model = std::string(R2S2_SOURCE_DIR) + "/models/paper-16ch-superres.pt";
+  a->recipe = std::string(R2S2_SOURCE_DIR) + "/configs/train/local.json";
+  cmd->add_option("--recipe", a->recipe, "Training config of the short run")->capture_default_str()->check(CLI::ExistingFile);
   cmd->add_option("--shipped-model", a->shipped_model,
                   "Pretrained checkpoint evaluated beside the short run and used in the resolution study "
                   "(empty = none)")

@@ -22,6 +22,7 @@ def main():
         p.add_argument(k, required=True)
     p.add_argument("--data-seed", type=int, required=True)
     p.add_argument("--note", default="")
+    p.add_argument("--parameters", type=int, default=0, help="trainable parameters of the model")
     p.add_argument("--pretrain-run", default="", help="run the model was fine-tuned from (its time counts too)")
     a = p.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -46,6 +47,7 @@ def main():
         "name": a.name,
         "checkpoint": a.name + ".pt",
         "task": metrics.get("task"),
+        "parameters": a.parameters,
         "command": a.command,
         "data_seed": a.data_seed,
         "commit": commit + ("-dirty" if dirty else ""),

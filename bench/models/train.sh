@@ -75,12 +75,15 @@ train() {
 ship() {
   local name=$1 data=$2 split=$3 command=$4 pre=()
   [ -n "${5:-}" ] && pre=(--pretrain-run "$5")
-  run "$R2S2" export-model --model "$WORK/runs/$name/best.pt" --out "$ROOT/models/$name.pt"
+  echo "+ $R2S2 export-model --model $WORK/runs/$name/best.pt --out $ROOT/models/$name.pt" | tee -a "$LOG" >&2
+  local params
+  params=$("$R2S2" export-model --model "$WORK/runs/$name/best.pt" --out "$ROOT/models/$name.pt" |
+           sed -n 's/.*: \([0-9]*\) parameters.*/\1/p')
   rm -rf "$WORK/eval/$name"
   run "$R2S2" eval --model "$ROOT/models/$name.pt" --data "$data" --split "$split" --out "$WORK/eval/$name" \
       --images 0 --threads "$THREADS"
   run python3 "$ROOT/bench/models/card.py" --name "$name" --run "$WORK/runs/$name" --eval "$WORK/eval/$name" \
-      --data "$data" --data-seed "$DATA_SEED" --command "$command" --out "$ROOT/models/$name.json" "${pre[@]}"
+      --data "$data" --data-seed "$DATA_SEED" --command "$command" --parameters "$params" --out "$ROOT/models/$name.json" "${pre[@]}"
 }
 
 for name in $MODELS; do
@@ -101,4 +104,34 @@ for name in $MODELS; do
     *) echo "unknown model name $name" >&2; exit 1 ;;
   esac
 done
+
+# models/README.md: one row per card (every figure from the cards this script wrote).
+python3 - "$ROOT/models" > "$ROOT/models/README.md.tmp" <<'PY'
+import glob, json, os, sys
+d = sys.argv[1]
+print("# Pretrained models\n")
+print("Written by `bash bench/models/train.sh` from the cards beside each checkpoint (do not edit by hand).")
+print("Each `NAME.pt` is an r2s2 checkpoint without optimizer state (`r2s2 export-model`); `r2s2 infer`, `eval`,")
+print("`resolution` and `train --init` take it, and refuse a radar whose channel layout differs from the card's.\n")
+print("| model | task | radar | parameters | training (s, 2 cores) | validation | BF L1 | signal BF L1 | BF PSNR (dB) | best competitor in BF L1 |")
+print("|---|---|---|---|---|---|---|---|---|---|")
+def f(m, k, fmt):
+    v, ci = m.get(k), m.get(k + "_ci95") or [None, None]
+    if v is None:
+        return "-"
+    return fmt % v + ("" if None in ci else " [%s, %s]" % (fmt % ci[0], fmt % ci[1]))
+for path in sorted(glob.glob(os.path.join(d, "*.json"))):
+    c = json.load(open(path))
+    v = c["validation"]
+    m = v["methods"]["model"]
+    comp = {k: x for k, x in v["methods"].items() if k not in ("model", "oracle_gated") and not x.get("extrapolates")
+            or k in ("zero_fill", "burg", "plane_wave")}
+    comp = {k: x for k, x in comp.items() if x.get("bf_l1") is not None}
+    best = min(comp, key=lambda k: comp[k]["bf_l1"]) if comp else None
+    print("| %s | %s | %s | %s | %.0f | %d frames, %s groups | %s | %s | %s | %s |" % (
+        c["name"], c["task"], c["radar"]["name"], c.get("parameters", "-"), c["training"]["seconds"], v["frames"],
+        v.get("groups", "?"), f(m, "bf_l1", "%.3f"), f(m, "signal_bf_l1", "%.3f"), f(m, "bf_psnr_db", "%.2f"),
+        "%s %s" % (best, f(comp[best], "bf_l1", "%.3f")) if best else "-"))
+PY
+mv "$ROOT/models/README.md.tmp" "$ROOT/models/README.md"
 ls -la "$ROOT/models"

@@ -67,6 +67,13 @@ sparse sparse full map
 sparse_rd sparse rd map
 sparse_cell sparse full cell
 missing missing full map"
+# A recipe without energy terms (weights 0) has no energy reading to ablate: its _cell runs would repeat the
+# main ones, so they are left out (bench/paper/ablation.sh adds the terms back in both readings).
+if python3 -c 'import json,sys; l=json.load(open(sys.argv[1]))["loss"]; sys.exit(0 if l.get("rd_energy",1)+l.get("bf_energy",1) > 0 else 1)' "$CONFIG"; then
+  :
+else
+  RUNS=$(printf '%s\n' "$RUNS" | grep -v '_cell ')
+fi
 while read -r name task loss energy; do
   python3 - "$CONFIG" "$OUT/configs/$name.json" "$task" "$loss" "$EPOCHS" "$BATCH" \
       "$MAX_MISSING" "$LR" "$RECIPE" "$energy" <<'PY'
@@ -99,6 +106,7 @@ done <<< "$RUNS"
 # 4. Evaluate on the validation split against the baselines and the oracle_gated reference (every figure with its
 #    95 % bootstrap interval over scenes; docs/training.md, "Metrics").
 for name in superres superres_rd superres_cell sparse sparse_rd sparse_cell; do
+  [ -d "$OUT/runs/$name" ] || continue
   run "$R2S2" eval --model "$OUT/runs/$name/best.pt" --data "$DATA" --split val --out "$OUT/eval/$name" \
       --images 1 --threads "$THREADS"
 done

@@ -117,6 +117,7 @@ def training_line(run):
 out = ["### Training runs", "",
        "| run | epochs | last train loss | best val loss | train time (s) |", "|---|---|---|---|---|"]
 RUNS = ["superres", "superres_rd", "superres_cell", "sparse", "sparse_rd", "sparse_cell", "missing"]
+RUNS = [r for r in RUNS if os.path.isdir(os.path.join(out_dir, "runs", r))]
 for run in RUNS:
     out.append(training_line(run))
 out += ["", "Validation losses are each run's own loss, so they are not comparable across loss settings.", ""]
@@ -163,13 +164,17 @@ ABLATIONS = [("_rd", "L_rd only", "", "L_rd + L_bf"), ("_cell", "cell energy", "
 out += ["### Loss ablation (Table 1 rows, validation split)", "",
         "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]
 for task in ["superres", "sparse"]:
-    for run, loss in [(task + "_rd", "L_rd only, map energy"), (task + "_cell", "L_rd + L_bf, cell energy"),
-                      (task, "L_rd + L_bf, map energy")]:
+    for run, loss in [(task + "_rd", "L_rd only"), (task + "_cell", "L_rd + L_bf, cell energy"),
+                      (task, "L_rd + L_bf" + (", map energy" if task + "_cell" in RUNS else ""))]:
+        if run not in RUNS:
+            continue
         v = load(run)["methods"]["model"]
         out.append("| %s | %s | " % (task, loss) + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
 out += ["", "Direction of each change (from the first setting to the second, model rows):", ""]
 for task in ["superres", "sparse"]:
     for a_sfx, a_name, b_sfx, b_name in ABLATIONS:
+        if task + a_sfx not in RUNS:
+            continue
         a, b = load(task + a_sfx)["methods"]["model"], load(task + b_sfx)["methods"]["model"]
         out.append("- %s, %s -> %s: " % (task, a_name, b_name) + "; ".join(
             "%s %s" % (head, direction(a, b, key, fmt)) for key, head, fmt in METRICS

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   cfg.model.equivariant = arg(argc, argv, "--equivariant", 0) != 0;
   cfg.model.channels_last = arg(argc, argv, "--channels-last", 0) != 0;
   cfg.model.bf16 = arg(argc, argv, "--bf16", 0) != 0;
+  if (const int w = arg(argc, argv, "--local-width", 0); w > 0) cfg.model.local_width = w;  // 0: the default
   const Partition part = make_partition(cfg.task, n);
   torch::manual_seed(1);
   td::ModelSpec spec{n, part.model_inputs, cfg.model};

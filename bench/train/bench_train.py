@@ -28,6 +28,7 @@ def main():
     ap.add_argument("--equivariant", type=int, default=0)
     ap.add_argument("--channels-last", type=int, default=0)
     ap.add_argument("--bf16", type=int, default=0)
+    ap.add_argument("--local-width", type=int, default=0, help="local arch: hidden features (0 = the default)")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.set_num_interop_threads(a.threads)
@@ -35,8 +36,9 @@ def main():
     n, k = a.channels, a.inputs
     first = (n - k) // 2
     positions = list(range(first, first + k))
+    extra = {"local_width": a.local_width} if a.arch == "local" and a.local_width > 0 else {}
     net = build_model(n, positions, arch=a.arch, equivariant=bool(a.equivariant),
-                      channels_last=bool(a.channels_last), bf16=bool(a.bf16))
+                      channels_last=bool(a.channels_last), bf16=bool(a.bf16), **extra)
     params = sum(p.numel() for p in net.parameters())
     known = torch.zeros(a.batch, n)
     known[:, positions] = 1

@@ -4,7 +4,8 @@
 # python3-torch, same version), paper geometry (16-channel ULA, 4 inputs, 128 range x 48 Doppler bins).
 # Usage: bash bench/train/run.sh [BUILD_DIR] [THREADS] [ROUNDS]
 # BENCH_CONFIGS: ';'-separated flag sets (default below: the unet, equivariant unet and equivariant local
-# models, each plain, with channels_last, and with bf16 where the CPU has AVX512-BF16).
+# models, each plain, with channels_last, and with bf16 where the CPU has AVX512-BF16; the local model at the width
+# of configs/train/local.json, 64).
 # Targets: C++ step <= 1.0x the Python step; inference <= 30 ms per frame on 2 cores (goal 10 ms).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd); root=$(cd "$here/../.." && pwd)
@@ -16,10 +17,10 @@ py=/usr/bin/python3
 export MALLOC_MMAP_THRESHOLD_=${MALLOC_MMAP_THRESHOLD_:-33554432} MALLOC_TRIM_THRESHOLD_=${MALLOC_TRIM_THRESHOLD_:-1073741824}
 export MALLOC_TOP_PAD_=${MALLOC_TOP_PAD_:-268435456}
 default_configs="--arch unet;--arch unet --equivariant 1;--arch unet --equivariant 1 --channels-last 1"
-default_configs+=";--arch local --equivariant 1;--arch local --equivariant 1 --channels-last 1"
+default_configs+=";--arch local --equivariant 1 --local-width 64;--arch local --equivariant 1 --local-width 64 --channels-last 1"
 if grep -qw avx512_bf16 /proc/cpuinfo 2>/dev/null; then
-  default_configs+=";--arch unet --equivariant 1 --bf16 1;--arch local --equivariant 1 --bf16 1"
-  default_configs+=";--arch local --equivariant 1 --channels-last 1 --bf16 1"
+  default_configs+=";--arch unet --equivariant 1 --bf16 1;--arch local --equivariant 1 --local-width 64 --bf16 1"
+  default_configs+=";--arch local --equivariant 1 --local-width 64 --channels-last 1 --bf16 1"
 fi
 IFS=';' read -r -a configs <<< "${BENCH_CONFIGS:-$default_configs}"
 results=()

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Recipe ablation on bench/paper's small dataset (docs/training.md, "Recipe and ablation"): one change at a
+# time from a recipe, super-resolution 4 -> 16, each run evaluated on the held-out validation scenes with 95 %
+# bootstrap intervals over scenes. Prints a Markdown table and, with DOCS=1 (default), writes it into
+# docs/training.md between its bench/paper/ablation markers.
+#
+# Usage: bash bench/paper/ablation.sh [BUILD_DIR] [OUT_DIR]
+#   BUILD_DIR  holds tools/r2s2 (default build); OUT_DIR default BUILD_DIR/bench-ablation
+# Environment: RECIPE (default local: configs/train/RECIPE.json), TASK (default superres), THREADS (default 2),
+#   DOCS (default 1). Finished variants are reused on a rerun; the dataset is bench/paper's (made here with
+#   its command when absent).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+BUILD_DIR=${1:-build}
+OUT=${2:-$BUILD_DIR/bench-ablation}
+R2S2="$BUILD_DIR/tools/r2s2"
+[ -x "$R2S2" ] || { echo "no $R2S2: build first (bash scripts/build.sh)" >&2; exit 1; }
+RECIPE=${RECIPE:-local}
+TASK=${TASK:-superres}
+THREADS=${THREADS:-2}
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+DATA="$BUILD_DIR/bench-paper-small/data"
+mkdir -p "$OUT"
+if [ ! -f "$DATA/manifest.json" ]; then  # bench/paper/run.sh's small dataset, same command
+  "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway --scenes 24 \
+      --frames-per-scene 8 --frame-rate 2 --val-fraction 0.25 --seed 1 --out "$DATA" --threads "$THREADS" --quiet
+fi
+
+# name | what changes | Python edit of the recipe dict c
+VARIANTS='recipe|the recipe itself (configs/train/RECIPE.json)|pass
+map_energy|+ energy terms, map reading (rd_energy = bf_energy = 1)|c["loss"]["rd_energy"] = c["loss"]["bf_energy"] = 1.0; c["loss"]["energy"] = "map"
+cell_energy|+ energy terms, cell reading (rd_energy = bf_energy = 1)|c["loss"]["rd_energy"] = c["loss"]["bf_energy"] = 1.0; c["loss"]["energy"] = "cell"
+rd_only|L_rd only (every beamformer term 0)|c["loss"]["bf_rec"] = c["loss"]["bf_energy"] = c["loss"]["bf_tv"] = 0.0
+not_equivariant|model.equivariant false (the network outputs y directly)|c["model"]["equivariant"] = False
+uniform_crops|crops placed uniformly (crop_signal_fraction 0)|c["data"]["crop_signal_fraction"] = 0.0
+whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"] = c["data"]["crop_doppler_bins"] = 0; c["data"]["crops_per_frame"] = 1
+no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0'
+
+while IFS='|' read -r name what edit; do
+  run="$OUT/$name"
+  if [ ! -f "$run/done" ]; then
+    rm -rf "$run"
+    mkdir -p "$run"
+    python3 - "$ROOT/configs/train/$RECIPE.json" "$run/config.json" "$TASK" "$edit" <<'PY'
+import json, sys
+src, dst, task, edit = sys.argv[1:]
+c = json.load(open(src))
+c["task"]["name"] = task
+exec(edit)
+json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
+PY
+    echo "+ $name: $what" >&2
+    "$R2S2" train --data "$DATA" --task "$TASK" --config "$run/config.json" --out "$run/run" --threads "$THREADS" \
+        --no-progress > "$run/train.log"
+    "$R2S2" eval --model "$run/run/best.pt" --data "$DATA" --split val --out "$run/eval" --images 0 \
+        --threads "$THREADS" --no-baselines > "$run/eval.log"
+    touch "$run/done"
+  fi
+done <<< "$VARIANTS"
+
+python3 - "$OUT" "$RECIPE" "$TASK" "$VARIANTS" > "$OUT/ablation.md" <<'PY'
+import json, os, sys
+out, recipe, task, variants = sys.argv[1:]
+keys = [("bf_l1", "BF L1", "%.4f"), ("signal_bf_l1", "signal BF L1", "%.4f"), ("bf_psnr_db", "BF PSNR (dB)", "%.2f"),
+        ("rd_l1", "RD L1", "%.4f"), ("noise_leak_db", "noise leak (dB)", "%.2f")]
+def cell(m, k, fmt):
+    v, ci = m.get(k), m.get(k + "_ci95") or [None, None]
+    if v is None:
+        return "-inf" if k == "noise_leak_db" else "-"
+    return fmt % v + ("" if None in ci else " [%s, %s]" % (fmt % ci[0], fmt % ci[1]))
+rows = [l.split("|") for l in variants.splitlines()]
+ref = json.load(open(os.path.join(out, "recipe", "eval", "metrics.json")))["methods"]["model"]
+print("| variant | change from `%s` | %s | train time (s) | BF L1 vs recipe |" % (recipe, " | ".join(h for _, h, _ in keys)))
+print("|---" * (len(keys) + 4) + "|")
+for name, what, _ in rows:
+    m = json.load(open(os.path.join(out, name, "eval", "metrics.json")))["methods"]["model"]
+    secs = sum(json.loads(l).get("seconds", 0) for l in open(os.path.join(out, name, "run", "metrics.jsonl"))
+               if '"type":"epoch"' in l or '"type": "epoch"' in l)
+    a, b = ref["bf_l1_ci95"], m["bf_l1_ci95"]
+    if name == "recipe":
+        cmp = "-"
+    else:
+        cmp = ("worse" if m["bf_l1"] > ref["bf_l1"] else "better") + \
+              (" (intervals overlap)" if a[0] <= b[1] and b[0] <= a[1] else " (intervals apart)")
+    print("| %s | %s | %s | %.0f | %s |" % (name, what.replace("RECIPE", recipe), " | ".join(cell(m, k, f) for k, _, f in keys), secs, cmp))
+print()
+print("Task `%s`, bench/paper's small dataset (data seed 1), %d validation frames in %s scenes; [lo, hi]: 95 %% "
+      "bootstrap interval over scenes. The scene-to-scene spread is shared by every variant, so overlapping intervals "
+      "do not rule out a consistent difference." % (task, json.load(open(os.path.join(out, "recipe", "eval", "metrics.json")))["frames"],
+                                                  json.load(open(os.path.join(out, "recipe", "eval", "metrics.json"))).get("groups", "?")))
+PY
+cat "$OUT/ablation.md"
+if [ "${DOCS:-1}" = 1 ]; then
+  {
+    echo "<!-- bench/paper/ablation:begin (written by bench/paper/ablation.sh; do not edit by hand) -->"
+    echo "Measured $(date -u +%Y-%m-%d) with \`RECIPE=$RECIPE bash bench/paper/ablation.sh\` on $(nproc) cores, threads $THREADS."
+    echo
+    cat "$OUT/ablation.md"
+    echo "<!-- bench/paper/ablation:end -->"
+  } > "$OUT/ablation.docs.md"
+  python3 "$ROOT/bench/replace_block.py" "$ROOT/docs/training.md" "$OUT/ablation.docs.md" \
+      "<!-- bench/paper/ablation:begin" "<!-- bench/paper/ablation:end -->"
+fi
