@@ -65,6 +65,7 @@ def main():
     with os.fdopen(fd, "w") as f:
         json.dump(card, f, indent=2)
         f.write("\n")
+    os.chmod(tmp, 0o644)  # mkstemp makes it private; a card is a public file
     os.replace(tmp, a.out)  # atomic
 
 

@@ -52,7 +52,8 @@ echo "recipe $RECIPE ($CONFIG), scale $SCALE: $SCENES scenes x $FRAMES frames (u
      "$EPOCHS epochs, batch $BATCH, threads $THREADS" | tee -a "$LOG"
 
 # 1. Dataset: procedural urban + highway scenes, simulated with the paper radar, split by scene.
-run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway \
+# (A shared dataset, linked above, was made by this very command under the default recipe's OUT_DIR.)
+[ -L "$DATA" ] || run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway \
     --scenes "$SCENES" --frames-per-scene "$FRAMES" --frame-rate "$FRAME_RATE" --val-fraction "$VAL_FRACTION" \
     --seed "$DATA_SEED" --out "$DATA" --threads "$THREADS" --quiet
 

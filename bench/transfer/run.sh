@@ -7,12 +7,26 @@
 #   bench/transfer/run.sh [OUT]     (default OUT: build/transfer-bench)
 #
 # Environment: R2S2 (binary, default build/tools/r2s2), R2S2_REAL_DATA (default ../shared/realdata beside
-# the repository), RESULTS_ONLY (set: only rewrite the docs from OUT), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS.
+# the repository), RESULTS_ONLY (set: only rewrite the docs from OUT), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS,
+# RECIPE (unset: the default U-Net with bench/transfer/train.json, written between the results markers of
+# docs/transfer.md; NAME: configs/train/NAME.json, default OUT build/transfer-bench-NAME, written between the
+# results[NAME] markers; the real imports, the hardware fit and the simulated data are taken from
+# build/transfer-bench when it has them, so both recipes see the same frames).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 R2S2=${R2S2:-$ROOT/build/tools/r2s2}
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
-OUT=${1:-$ROOT/build/transfer-bench}
+RECIPE=${RECIPE:-}
+if [ -n "$RECIPE" ]; then
+  CONFIG=$ROOT/configs/train/$RECIPE.json
+  OUT=${1:-$ROOT/build/transfer-bench-$RECIPE}
+  MARK="results[$RECIPE]"
+else
+  CONFIG=$ROOT/bench/transfer/train.json
+  OUT=${1:-$ROOT/build/transfer-bench}
+  MARK="results"
+fi
+[ -f "$CONFIG" ] || { echo "run.sh: no training config $CONFIG" >&2; exit 1; }
 SCENES=${SCENES:-4}
 FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-4}
 EPOCHS=${EPOCHS:-3}
@@ -29,6 +43,14 @@ if [ ! -f "$REAL/awr1843-road/radar/6000.bin" ]; then
 fi
 mkdir -p "$OUT"
 start=$(date +%s)
+if [ -n "$RECIPE" ]; then  # share the default run's imports, fit and simulation (same frames for both recipes)
+  for d in real_train real_test sim; do
+    [ -e "$OUT/$d" ] || [ ! -f "$ROOT/build/transfer-bench/$d/manifest.json" ] || ln -s "$ROOT/build/transfer-bench/$d" "$OUT/$d"
+  done
+  for f in fit.json fit.report.json; do
+    [ -e "$OUT/$f" ] || [ ! -f "$ROOT/build/transfer-bench/$f" ] || cp "$ROOT/build/transfer-bench/$f" "$OUT/$f"
+  done
+fi
 if [ -z "${RESULTS_ONLY:-}" ]; then  # RESULTS_ONLY=1: only rewrite docs/transfer.md from an existing OUT
 stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
 
@@ -39,7 +61,7 @@ stamp "import real frames, split by time"
   --out "$OUT/real_test" --first-frame 34 --frames 15 --validation-fraction 0 --threads "$THREADS" >/dev/null
 
 stamp "fit the hardware model to real-train"
-"$R2S2" fit-hardware --real "$OUT/real_train" --radar "$RADAR" --out "$OUT/fit.json" --threads "$THREADS"
+[ -f "$OUT/fit.json" ] || "$R2S2" fit-hardware --real "$OUT/real_train" --radar "$RADAR" --out "$OUT/fit.json" --threads "$THREADS"
 
 stamp "simulate $SCENES scenes x $FRAMES_PER_SCENE frames with the fit"
 "$R2S2" dataset --scenes "$SCENES" --frames-per-scene "$FRAMES_PER_SCENE" --radar "$RADAR" --options "$OUT/fit.json" \
@@ -49,7 +71,7 @@ for task in $TASKS; do
   stamp "transfer $task"
   rm -rf "$OUT/$task"
   "$R2S2" transfer --sim "$OUT/sim" --real-train "$OUT/real_train" --real-test "$OUT/real_test" --task "$task" \
-    --out "$OUT/$task" --budgets "$BUDGETS" --config "$ROOT/bench/transfer/train.json" --epochs "$EPOCHS" \
+    --out "$OUT/$task" --budgets "$BUDGETS" --config "$CONFIG" --epochs "$EPOCHS" \
     --finetune-epochs "$FINETUNE_EPOCHS" \
     --threads "$THREADS" --real-only-at-all-budgets >/dev/null
 done
@@ -63,10 +85,11 @@ mkdir -p "$ROOT/docs/transfer"
 first=$(echo $TASKS | awk '{print $1}')
 for p in "$OUT/$first"/diagnostics/*.png; do cp "$p" "$ROOT/docs/transfer/"; done
 {
-  echo "<!-- results:begin (written by bench/transfer/run.sh) -->"
+  echo "<!-- $MARK:begin (written by bench/transfer/run.sh) -->"
   echo "Measured $(date -u +%Y-%m-%d) on $(nproc) cores in ${elapsed} s: ${SCENES} scenes x ${FRAMES_PER_SCENE} sim frames,"
   echo "real-train frames 0-33 (29 train, 5 val), real-test frames 34-48; sim run ${EPOCHS} epochs, real-only and"
-  echo "fine-tuning ${FINETUNE_EPOCHS} epochs; budgets ${BUDGETS}."
+  echo "fine-tuning ${FINETUNE_EPOCHS} epochs; budgets ${BUDGETS}; training config ${CONFIG#$ROOT/}" \
+       "(command: \`${RECIPE:+RECIPE=$RECIPE }SCENES=$SCENES FRAMES_PER_SCENE=$FRAMES_PER_SCENE EPOCHS=$EPOCHS FINETUNE_EPOCHS=$FINETUNE_EPOCHS bash bench/transfer/run.sh\`)."
   echo
   echo "### Hardware fit (real-train)"
   echo
@@ -95,7 +118,7 @@ PY
     echo "![$p](transfer/$p.png)"
     echo
   done
-  echo "<!-- results:end -->"
+  echo "<!-- $MARK:end -->"
 } > "$OUT/results.md"
-python3 "$ROOT/bench/replace_block.py" "$DOC" "$OUT/results.md" "<!-- results:begin" "<!-- results:end -->"
+python3 "$ROOT/bench/replace_block.py" "$DOC" "$OUT/results.md" "<!-- $MARK:begin" "<!-- $MARK:end -->"
 echo "updated $DOC"
