@@ -23,6 +23,8 @@ def main():
     p.add_argument("--data-seed", type=int, required=True)
     p.add_argument("--note", default="")
     p.add_argument("--parameters", type=int, default=0, help="trainable parameters of the model")
+    p.add_argument("--device-from", default="", help="dataset whose provenance.device (the channel errors the "
+                   "model learned) the card records; default: --data's")
     p.add_argument("--pretrain-run", default="", help="run the model was fine-tuned from (its time counts too)")
     a = p.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -58,6 +60,10 @@ def main():
         "validation": metrics,
         "radar": manifest["radar"],
     }
+    dev_manifest = json.load(open(os.path.join(a.device_from, "manifest.json"))) if a.device_from else manifest
+    device = dev_manifest.get("provenance", {}).get("device")
+    if device:
+        card["device"] = device  # per virtual channel gains (dB) and phases (deg) of the data it learned from
     if a.note:
         card["note"] = a.note
     out_dir = os.path.dirname(os.path.abspath(a.out))

@@ -75,6 +75,7 @@ train() {
 ship() {
   local name=$1 data=$2 split=$3 command=$4 pre=()
   [ -n "${5:-}" ] && pre=(--pretrain-run "$5")
+  [ -n "${6:-}" ] && pre+=(--device-from "$6")
   echo "+ $R2S2 export-model --model $WORK/runs/$name/best.pt --out $ROOT/models/$name.pt" | tee -a "$LOG" >&2
   local params
   params=$("$R2S2" export-model --model "$WORK/runs/$name/best.pt" --out "$ROOT/models/$name.pt" |
@@ -99,7 +100,7 @@ for name in $MODELS; do
       train "$name" "$TRANSFER/real_train" "$task" "$WORK/runs/$name-sim/best.pt" "$FINETUNE_EPOCHS"
       # Validated on the recording's held-out later frames (34..48), never seen in training.
       ship "$name" "$TRANSFER/real_test" all "RECIPE=$RECIPE MODELS=$name bash bench/models/train.sh" \
-           "$WORK/runs/$name-sim"
+           "$WORK/runs/$name-sim" "$TRANSFER/sim"
       ;;
     *) echo "unknown model name $name" >&2; exit 1 ;;
   esac

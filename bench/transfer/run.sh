@@ -64,7 +64,7 @@ stamp "fit the hardware model to real-train"
 [ -f "$OUT/fit.json" ] || "$R2S2" fit-hardware --real "$OUT/real_train" --radar "$RADAR" --out "$OUT/fit.json" --threads "$THREADS"
 
 stamp "simulate $SCENES scenes x $FRAMES_PER_SCENE frames with the fit"
-"$R2S2" dataset --scenes "$SCENES" --frames-per-scene "$FRAMES_PER_SCENE" --radar "$RADAR" --options "$OUT/fit.json" \
+[ -L "$OUT/sim" ] || "$R2S2" dataset --scenes "$SCENES" --frames-per-scene "$FRAMES_PER_SCENE" --radar "$RADAR" --options "$OUT/fit.json" \
   --out "$OUT/sim" --seed 1 --threads "$THREADS" --quiet
 
 for task in $TASKS; do
