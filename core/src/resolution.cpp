@@ -400,11 +400,11 @@ std::pair<double, double> search_threshold(const std::function<double(double)>& 
     grid.push_back(s);
   }
   grid.push_back(max);
-  std::vector<bool> pass(grid.size());
-  for (std::size_t i = 0; i < grid.size(); ++i) pass[i] = rate(grid[i]) + 1e-12 >= required;
+  // The bracket's lower end is the largest failing grid point, so walk down from the top and stop at the
+  // first failure: points below it cannot change the result, and a method that fails high costs one score.
   int last_fail = -1;
   for (int i = static_cast<int>(grid.size()) - 1; i >= 0; --i)
-    if (!pass[i]) {
+    if (!(rate(grid[i]) + 1e-12 >= required)) {
       last_fail = i;
       break;
     }

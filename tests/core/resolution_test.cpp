@@ -87,8 +87,9 @@ TEST(Resolution, ThresholdSearchFindsTheCrossingOfAMonotoneRate) {
   EXPECT_LT(lo, crossing);
   EXPECT_GE(hi, crossing);
   EXPECT_LE(hi - lo, precision + 1e-9);
-  // 15 grid points (0.5, 5.5, ..., 65.5, 70) and 5 halvings of the 5-deg bracket.
-  EXPECT_EQ(calls, 15 + 5);
+  // The grid walked down from 70 to the first failure: 70, 65.5, ..., 25.5 pass and 20.5 fails (11 points,
+  // the 4 below it are not scored), then 5 halvings of the 5-deg bracket.
+  EXPECT_EQ(calls, 11 + 5);
   std::sort(asked.begin(), asked.end());
   EXPECT_EQ(std::adjacent_find(asked.begin(), asked.end()), asked.end()) << "a separation was scored twice";
   // A step rate: the threshold lands within the precision above the step.
@@ -100,8 +101,11 @@ TEST(Resolution, ThresholdSearchFindsTheCrossingOfAMonotoneRate) {
   auto all = search_threshold([](double) { return 1.0; }, 0.5, 70, 5, 0.25, 0.9);
   EXPECT_EQ(all.first, -1.0);
   EXPECT_EQ(all.second, 0.5);
-  auto none = search_threshold([](double) { return 0.0; }, 0.5, 70, 5, 0.25, 0.9);
+  int none_calls = 0;
+  auto none = search_threshold([&](double) { return ++none_calls, 0.0; }, 0.5, 70, 5, 0.25, 0.9);
+  EXPECT_EQ(none.first, 70.0);
   EXPECT_EQ(none.second, -1.0);
+  EXPECT_EQ(none_calls, 1) << "a method failing at the sweep end costs one score";
   // A failing grid point above a passing one wins: the bracket is the last failure.
   auto dip = search_threshold([](double s) { return (s > 10 && s < 31) ? 0.0 : 1.0; }, 0.5, 70, 5, 0.25, 0.9);
   EXPECT_GE(dip.second, 31.0);

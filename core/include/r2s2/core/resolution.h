@@ -133,9 +133,9 @@ struct ResolutionSummary {
 std::pair<double, double> wilson_interval(int successes, int trials, double z = 1.959963984540054);
 
 // Threshold search on a rate function of the separation (returns the resolved fraction in [0, 1]):
-// scores the coarse grid min, min + step, ..., max (max always included), brackets the threshold by the
-// largest grid point below `required` and its successor, and bisects that bracket until it is at most
-// `precision` wide. Assumes the rate crosses `required` once inside the bracket. Returns {low, high}:
+// walks the coarse grid max, ..., min + step, min (max always included) downward to the first point below
+// `required`, brackets the threshold by it and its successor, and bisects that bracket until it is at most
+// `precision` wide (grid points below the bracket are not scored). Assumes the rate crosses `required` once inside the bracket. Returns {low, high}:
 // high = the smallest separation found to pass (-1 if the sweep end fails), low = the largest failing one
 // below it (-1 if the sweep start passes). Every call of `rate` is at a distinct separation.
 std::pair<double, double> search_threshold(const std::function<double(double)>& rate, double min, double max,
