@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -225,10 +226,15 @@ TEST(Resolution, ModelHookGetsWindowsOfInputChannelsOnly) {
     const ResolutionCurve* input = s.curve(cond.name, "input_fft", 30);
     ASSERT_TRUE(zeros && input);
     EXPECT_EQ(zeros->min_separation_deg, input->min_separation_deg) << cond.name;
-    ASSERT_EQ(zeros->points.size(), input->points.size());
-    for (std::size_t i = 0; i < zeros->points.size(); ++i) {
-      EXPECT_EQ(zeros->points[i].separation_deg, input->points[i].separation_deg);
-      EXPECT_EQ(zeros->points[i].resolved, input->points[i].resolved);
+    // The model is scored only where its threshold walk needs (the baselines on the whole grid): every
+    // separation it was scored at is one the input FFT was scored at too, with the same count.
+    ASSERT_FALSE(zeros->points.empty());
+    EXPECT_LE(zeros->points.size(), input->points.size());
+    for (const auto& p : zeros->points) {
+      const auto it = std::find_if(input->points.begin(), input->points.end(),
+                                   [&](const ResolutionPoint& q) { return q.separation_deg == p.separation_deg; });
+      ASSERT_NE(it, input->points.end()) << p.separation_deg;
+      EXPECT_EQ(p.resolved, it->resolved) << p.separation_deg;
     }
   }
 }
