@@ -184,12 +184,21 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   if (with_shipped) rows.push_back(row("shipped model (" + std::filesystem::path(a.shipped_model).stem().string() + ")",
                                        shipped.methods.front()));
   for (const auto& m : es.methods) rows.push_back(row(m.name == "model" ? "short run (this job)" : m.name, m));
+  std::string same;
+  if (with_shipped) {
+    const train::MethodMetrics &a1 = shipped.methods.front(), &b1 = es.methods.front();
+    const bool identical = a1.bf_l1 == b1.bf_l1 && a1.rd_l1 == b1.rd_l1 && a1.bf_psnr_db == b1.bf_psnr_db;
+    same = identical ? " The short run used the shipped model's recipe, data and seed, and its figures equal the "
+                       "shipped model's to the last digit: the main job retrains it exactly."
+                     : " The short run used the shipped model's recipe; its figures differ from the shipped "
+                       "model's (another recipe, radar, scale or seed).";
+  }
   report.table({"method", "RD L1", "RD L1 cell", "signal RD L1", "RD PSNR (dB)", "BF L1", "signal BF L1",
                 "BF PSNR (dB)"},
                rows,
                std::to_string(es.frames) + " frames; L1 is paper eq. 3 as a ratio of norms (cell: per-cell reading; "
                "signal: over cells 10 dB above the noise), lower is better; PSNR higher is better; oracle_gated is "
-               "the headroom (eval/metrics.json has every figure with its 95 % interval)");
+               "the headroom (eval/metrics.json has every figure with its 95 % interval)." + same);
   // Per rendered frame: range-azimuth and bird's-eye images of the input, completed and full arrays.
   auto frame_images = [&](const std::string& eval_dir, const std::string& who) {
     std::vector<std::string> stems;
