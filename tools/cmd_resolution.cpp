@@ -63,6 +63,9 @@ void add_resolution(CLI::App& app) {
   cmd->add_option("--coarse-step-deg", opt.coarse_step_deg, "Coarse grid step before bisection")->capture_default_str();
   cmd->add_option("--precision-deg", opt.precision_deg, "Bisection stops at this bracket width")->capture_default_str();
   cmd->add_option("--weaker-target-db", opt.weaker_target_db, "Training-like: second target this much weaker")->capture_default_str();
+  cmd->add_option("--velocity-fraction", opt.velocity_fraction,
+                  "Training-like: common velocity uniform in +- this fraction of v_max, in (0, 1]")
+      ->capture_default_str();
   cmd->add_option("--gains-db", a->gains, "Training-like: per virtual channel gains in dB (comma-separated; overrides --data)");
   cmd->add_option("--phases-deg", a->phases, "Training-like: per virtual channel phases in deg (comma-separated; overrides --data)");
   cmd->add_flag("--ideal-only", a->ideal_only, "Skip the training-like condition");

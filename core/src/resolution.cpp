@@ -515,6 +515,12 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
   Geometry& g = st.g;
   g.radar = &radar;
   g.rdo.threads = 1;  // parallelism is over trials
+  // The pair's echo is a superposition of per-slot responses of a one-element slot radar, so the TDM
+  // hypothesis cannot be tested per cell here: on that two-"element" aperture every hypothesis is a perfect
+  // plane wave, the decision is a floating-point tie, and a flipped slot broke the array in about a fifth of
+  // the training-like trials. The targets' velocities lie inside the unambiguous band, where the right
+  // hypothesis is 0, which plain TDM compensation gives.
+  g.rdo.disambiguate_tdm = false;
   g.real = radar.waveform.sampling == Sampling::Real;
   g.range_bins = radar.range_bins();
   g.doppler_bins = radar.waveform.chirp_loops_per_frame;

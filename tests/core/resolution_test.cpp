@@ -239,6 +239,28 @@ TEST(Resolution, ModelHookGetsWindowsOfInputChannelsOnly) {
   }
 }
 
+TEST(Resolution, TrainingLikeWithEqualPowersAndNoVelocityMatchesIdeal) {
+  // With the training-like condition's differences switched off (equal powers, a velocity within 1e-6 v_max,
+  // an error-free array) the full array must resolve as in the ideal condition. It did not while the study
+  // ran the TDM disambiguation on its one-element slot responses: a floating-point tie flipped a slot in
+  // about a fifth of the trials (full FFT 20.8 deg against 11.0 deg, input FFT never at 90 %).
+  RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
+  ResolutionOptions o = quick_options();
+  o.training_like = true;
+  o.weaker_target_db = 0.0;
+  o.velocity_fraction = 1e-6;
+  const ResolutionSummary s = measure_angular_resolution(cfg, o);
+  ASSERT_EQ(s.conditions.size(), 2u);
+  for (int m : {0, 1}) {  // input_fft, full_fft
+    const double ideal = s.conditions[0].min_separation_deg[m], like = s.conditions[1].min_separation_deg[m];
+    ASSERT_GT(ideal, 0);
+    ASSERT_GT(like, 0) << s.methods[m] << " not resolved in the training-like condition";
+    // Different trial draws (each condition has its own stream): 40 trials move a 90 % threshold by about a
+    // coarse step at most.
+    EXPECT_NEAR(like, ideal, o.coarse_step_deg) << s.methods[m];
+  }
+}
+
 TEST(Resolution, DeviceErrorsFromDatasetManifest) {
   RadarConfig cfg = load_radar_config(test::preset("paper-16ch"));
   const auto dir = std::filesystem::temp_directory_path() / ("r2s2_resolution_manifest_" + std::to_string(::getpid()));
