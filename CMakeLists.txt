@@ -31,11 +31,8 @@ find_package(TinyGLTF CONFIG)
 find_package(Torch CONFIG REQUIRED)
 
 add_subdirectory(core)
-foreach(module sim train)
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
-    add_subdirectory(${module})
-  endif()
-endforeach()
+add_subdirectory(sim)
+add_subdirectory(train)
 add_subdirectory(tools)
 add_subdirectory(bench)
 

@@ -1,5 +1,4 @@
 // `r2s2 dataset`: a whole synthetic training set - procedural scenes, simulation, split by scene.
-#if defined(R2S2_HAVE_SIM) && __has_include("r2s2/sim/simulator.h")
 #include <unistd.h>
 
 #include <cstdio>
@@ -92,4 +91,3 @@ RegisterCommand reg("dataset", add_dataset);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

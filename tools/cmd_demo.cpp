@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/pipeline.h"
@@ -68,7 +69,7 @@ void point_target_stage(const DemoArgs& a, HtmlReport& report) {
                    " m/s. The targets at equal range and velocity but a few degrees apart show the angular limit of the array.");
   std::vector<std::vector<std::string>> truth;
   for (const auto& t : targets)
-    truth.push_back({fmt(t.range_m), fmt(t.velocity_mps), fmt(t.azimuth_rad * 180 / 3.14159265358979323846, 1), fmt(20 * std::log10(t.amplitude), 1)});
+    truth.push_back({fmt(t.range_m), fmt(t.velocity_mps), fmt(t.azimuth_rad * kRadToDeg, 1), fmt(20 * std::log10(t.amplitude), 1)});
   report.table({"range (m)", "velocity (m/s)", "azimuth (deg)", "amplitude (dB)"}, truth, "Ground truth");
   std::vector<std::vector<std::string>> det;
   for (const auto& d : f.detections)
@@ -177,13 +178,13 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   }
   report.heading("Reconstruction metrics (validation split)");
   std::vector<std::vector<std::string>> rows;
-  auto row = [](const std::string& name, const train::MethodMetrics& m) {
+  auto metric_row = [](const std::string& name, const train::MethodMetrics& m) {
     return std::vector<std::string>{name, fmt(m.rd_l1, 3), fmt(m.rd_l1_cell, 3), fmt(m.signal_rd_l1, 3),
                                     fmt(m.rd_psnr_db, 2), fmt(m.bf_l1, 3), fmt(m.signal_bf_l1, 3), fmt(m.bf_psnr_db, 2)};
   };
-  if (with_shipped) rows.push_back(row("shipped model (" + std::filesystem::path(a.shipped_model).stem().string() + ")",
-                                       shipped.methods.front()));
-  for (const auto& m : es.methods) rows.push_back(row(m.name == "model" ? "short run (this job)" : m.name, m));
+  if (with_shipped) rows.push_back(metric_row("shipped model (" + std::filesystem::path(a.shipped_model).stem().string() + ")",
+                                              shipped.methods.front()));
+  for (const auto& m : es.methods) rows.push_back(metric_row(m.name == "model" ? "short run (this job)" : m.name, m));
   std::string same;
   if (with_shipped) {
     const train::MethodMetrics &a1 = shipped.methods.front(), &b1 = es.methods.front();

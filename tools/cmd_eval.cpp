@@ -1,5 +1,4 @@
 // `r2s2 eval`: a trained model against core's baselines on one split of a dataset.
-#ifdef R2S2_HAVE_TRAIN
 #include <iostream>
 
 #include "command.h"
@@ -42,4 +41,3 @@ RegisterCommand reg("eval", add_eval);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

@@ -1,6 +1,5 @@
 // `r2s2 export-weights`: a checkpoint's model weights as a torch.load-able {name: tensor} dict.
 // `r2s2 export-model`: the checkpoint without its optimizer state, the inference form models/ ships.
-#ifdef R2S2_HAVE_TRAIN
 #include <iostream>
 
 #include "command.h"
@@ -40,4 +39,3 @@ RegisterCommand reg_model("export-model", add_export_model);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

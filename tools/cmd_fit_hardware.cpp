@@ -1,5 +1,4 @@
 // `r2s2 fit-hardware`: fit the simulator's hardware model to imported real frames (docs/sim.md).
-#ifdef R2S2_HAVE_SIM
 #include <iostream>
 
 #include "command.h"
@@ -51,4 +50,3 @@ RegisterCommand reg("fit-hardware", add_fit_hardware);
 }  // namespace
 }  // namespace r2s2::tools
 
-#endif  // R2S2_HAVE_SIM

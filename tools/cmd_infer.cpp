@@ -1,5 +1,4 @@
 // `r2s2 infer`: complete the array of one ADC frame or a directory of frames; prints latency per frame.
-#ifdef R2S2_HAVE_TRAIN
 #include <cstdio>
 #include <iostream>
 
@@ -34,4 +33,3 @@ RegisterCommand reg("infer", add_infer);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

@@ -1,5 +1,4 @@
 // `r2s2 scene`: writes a procedural urban or highway glTF scene (.glb or .gltf) for the simulator.
-#ifdef R2S2_HAVE_SIM
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -80,4 +79,3 @@ RegisterCommand reg("scene", add_scene);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

@@ -1,5 +1,4 @@
 // `r2s2 sim`: simulate a glTF scene with a radar config into an r2s2 dataset (docs/sim.md).
-#ifdef R2S2_HAVE_SIM
 #include <unistd.h>
 
 #include <cstdio>
@@ -93,4 +92,3 @@ RegisterCommand reg("sim", add_sim);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif  // R2S2_HAVE_SIM

@@ -1,5 +1,4 @@
 // `r2s2 train`: self-supervised channel reconstruction training (R2-S2). Thin over r2s2::train::train_model.
-#ifdef R2S2_HAVE_TRAIN
 #include <iostream>
 
 #include "command.h"
@@ -72,4 +71,3 @@ RegisterCommand reg("train", add_train);
 
 }  // namespace
 }  // namespace r2s2::tools
-#endif

@@ -1,5 +1,4 @@
 // `r2s2 transfer`: the sim-to-real transfer study (docs/transfer.md). Thin over r2s2::train::run_transfer.
-#ifdef R2S2_HAVE_TRAIN
 #include <iostream>
 
 #include "command.h"
@@ -63,4 +62,3 @@ RegisterCommand reg("transfer", add_transfer);
 }  // namespace
 }  // namespace r2s2::tools
 
-#endif  // R2S2_HAVE_TRAIN

@@ -1,11 +1,12 @@
 #pragma once
-// A small hand-made street for the simulator benchmark (until the procedural scenes land): asphalt road,
+// A small hand-made street for the simulator benchmark (fixed, so timings compare across runs): asphalt road,
 // sidewalks, concrete facades with glass windows, parked and moving cars (body, cabin glass, bumpers,
 // wheels), poles, trees, a walking pedestrian, and the ego radar driving down the street at 5 m/s.
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include "r2s2/core/constants.h"
 #include "sim/gltf_builder.h"
 
 namespace r2s2::bench {
@@ -129,7 +130,7 @@ class StreetBuilder {
   static std::vector<float> cylinder(double r, double h, int n) {
     std::vector<float> v;
     for (int i = 0; i < n; ++i) {
-      const double a = 2 * 3.14159265358979 * i / n;
+      const double a = kTwoPi * i / n;
       for (double y : {0.0, h}) {
         v.push_back(static_cast<float>(r * std::cos(a)));
         v.push_back(static_cast<float>(y));
@@ -142,7 +143,7 @@ class StreetBuilder {
   static std::vector<float> wheel(double r, double w, int n) {
     std::vector<float> v;
     for (int i = 0; i < n; ++i) {
-      const double a = 2 * 3.14159265358979 * i / n;
+      const double a = kTwoPi * i / n;
       for (double x : {-w / 2, w / 2}) {
         v.push_back(static_cast<float>(x));
         v.push_back(static_cast<float>(r * std::cos(a)));

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
@@ -37,7 +38,6 @@ struct Counts {
   long clear = 0, right = 0, unaliased = 0, unaliased_nonzero = 0, aliased = 0, aliased_right = 0, aliased_zero = 0;
 };
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Cell amplitude and noise gains of the default (Hann) range-Doppler processing, for a given per-channel SNR.
 double amplitude_for_snr(const r2s2::RadarConfig& cfg, double snr_db) {

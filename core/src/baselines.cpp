@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/baselines.h"
 
 #include <algorithm>
@@ -80,7 +81,6 @@ bool is_interpolating_baseline(ReconstructionMethod method) {
 namespace {
 
 using Index = std::ptrdiff_t;
-constexpr double kPi = 3.14159265358979323846;
 // Two-wave fit: the joint LS system [[K, g], [conj g, K]] is used only while det / K^2 = 1 - |g|^2 / K^2 is at
 // least this. Below it the two waves are nearly the same vector on the known channels (under about a quarter
 // of a main-lobe width apart), their amplitudes amplify noise by more than 1 / sqrt(0.05) ~ 4.5 and cancel,

@@ -1,4 +1,5 @@
 // Beamforming and direction finding. Eigen stays inside this file; FFTs go through fft.h.
+#include "r2s2/core/constants.h"
 #include "r2s2/core/beamform.h"
 
 #include <Eigen/Dense>
@@ -18,7 +19,6 @@ namespace r2s2 {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Largest angle grid or FFT length accepted; far beyond any useful resolution, it only stops absurd allocations.
 constexpr int kMaxAzimuthBins = 1 << 16;
 // Cells per batched FFT call in fft_beamform: big enough to amortise the call, small enough to stay in cache.

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/bev.h"
 
 #include <algorithm>
@@ -10,7 +11,6 @@
 namespace r2s2 {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kMaxPixels = 1e8;         // a larger image is almost surely a unit mistake
 constexpr double kExtentRounding = 1e-9;  // relative slack so 128 m / 0.25 m gives 512 pixels, not 513
 constexpr double kSectorSlack = 1e-12;    // relative slack on the sector edges (pixel centres on a bin)

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/calibration.h"
 
 #include <algorithm>
@@ -14,8 +15,6 @@ using detail::json;
 using detail::ObjectReader;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 constexpr int kCalibrationFormatVersion = 1;
 }  // namespace
 

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/dataset.h"
 
 #include <algorithm>
@@ -95,7 +96,7 @@ DatasetManifest dataset_manifest_from_json(const std::string& text, const std::s
     ObjectReader fr(frames[i], source, "frames[" + std::to_string(i) + "]");
     DatasetFrame f;
     f.index = fr.get<int>("index");
-    if (f.index < 0 || f.index > 999999) fr.fail("index", "must be in 0..999999");
+    if (f.index < 0 || f.index > kMaxFrameIndex) fr.fail("index", "must be in 0.." + std::to_string(kMaxFrameIndex));
     if (!seen.insert(f.index).second) fr.fail("index", "frame " + std::to_string(f.index) + " is listed twice");
     std::string split = fr.get<std::string>("split");
     try {

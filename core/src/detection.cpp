@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/detection.h"
 
 #include <algorithm>
@@ -12,7 +13,6 @@
 namespace r2s2 {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
   return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/metrics.h"
 
 #include <algorithm>
@@ -12,7 +13,6 @@ namespace r2s2 {
 
 namespace {
 
-constexpr double kLn2 = 0.69314718055994530942;  // median of a unit-mean exponential (noise cell power)
 
 std::string shape_text(const Array3<cfloat>& a) {
   return "(" + std::to_string(a.dim(0)) + ", " + std::to_string(a.dim(1)) + ", " + std::to_string(a.dim(2)) + ")";

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/pipeline.h"
 
 #include <algorithm>
@@ -21,7 +22,6 @@ ProcessOptions with_threads(ProcessOptions o) {
   return o;
 }
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // Colour-scale top: a high percentile of the finite positive cells rather than the maximum, so one
 // saturating return (Tx-to-Rx leakage at range zero) does not push the whole scene to the bottom colour.

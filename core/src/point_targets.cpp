@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/point_targets.h"
 
 #include <cmath>
@@ -9,7 +10,6 @@
 namespace r2s2 {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }
 
 AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatterer>& targets,

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/radar_config.h"
 
 #include <algorithm>
@@ -16,7 +17,6 @@ using detail::ObjectReader;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Two virtual phase centres closer than this are the same element (1 um is far below any array pitch).
 constexpr double kCoincidenceTolerance_m = 1e-6;
 // Positions within this of a common line or grid step count as uniform (0.1 % of a 77 GHz half-wavelength).

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/range_doppler.h"
 
 #include <cmath>
@@ -11,7 +12,6 @@
 namespace r2s2 {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
   return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";
 }
@@ -173,22 +173,6 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
     summary = disambiguate_tdm(out, m.config, dopt);
   }
   if (tdm) *tdm = std::move(summary);
-}
-
-void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config) {
-  const int D = static_cast<int>(rd.dim(2));
-  const std::vector<VirtualChannel> va = config.virtual_array();
-  if (rd.dim(0) != va.size())
-    throw Error("TDM compensation: cube has " + std::to_string(rd.dim(0)) + " channels, radar has " +
-                std::to_string(va.size()));
-  for (std::size_t ch = 0; ch < va.size(); ++ch) {
-    if (va[ch].tdm_slot == 0) continue;
-    const std::vector<cfloat> rot = tdm_rotation(config, va[ch].tdm_slot, D);
-    for (std::size_t r = 0; r < rd.dim(1); ++r) {
-      cfloat* row = rd.row(ch, r);
-      for (int k = 0; k < D; ++k) row[k] *= rot[k];
-    }
-  }
 }
 
 AdcCube assemble_tdm(const Array3<cfloat>& raw, const RadarConfig& config) {

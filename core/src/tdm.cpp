@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/tdm.h"
 
 #include <algorithm>
@@ -16,8 +17,6 @@ namespace r2s2 {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kLn2 = 0.69314718055994530942;
 // Cells per batched FFT call: one fixed shape, so one cached plan serves every row.
 constexpr int kBatch = 16;
 

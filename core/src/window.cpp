@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/window.h"
 
 #include <algorithm>
@@ -10,7 +11,6 @@
 namespace r2s2 {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<double> cosine_sum(int n, std::initializer_list<double> a) {
   std::vector<double> w(n);

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/radar_config.h"
 
 namespace r2s2::sim::detail {
@@ -194,6 +195,5 @@ inline M3 orthonormalized(const M3& a) {
   return r;
 }
 
-constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace r2s2::sim::detail

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/fft.h"
 #include "r2s2/core/parallel.h"
@@ -16,7 +17,6 @@ namespace {
 
 constexpr double kBoltzmann = 1.380649e-23;     // J/K
 constexpr double kNoiseTemperature = 290.0;     // K, IEEE reference temperature T0 of the noise figure
-constexpr double kTwoPi = 6.283185307179586476925;
 constexpr double kPhaseNoiseOffset_hz = 1e6;    // offset at which phase_noise_dbc_per_hz is specified
 
 enum Purpose : std::uint64_t { kThermal = 1, kPhaseNoise = 2, kDc = 3, kGain = 4, kLeakPhase = 5 };
@@ -92,7 +92,7 @@ double thermal_noise_sigma_v(const RadarConfig& radar, double noise_figure_db) {
 double leakage_amplitude_v(const RadarConfig& radar, double tx_rx_leakage_db) {
   // The echo power of a 0 dBsm target at 1 m, scaled.
   const double lambda = radar.wavelength_m();
-  const double pt = std::pow(10.0, (radar.hardware.tx_power_dbm - 30.0) / 10.0);
+  const double pt = dbm_to_watt(radar.hardware.tx_power_dbm);
   const double g = std::pow(10.0, (radar.antenna.tx_gain_dbi + radar.antenna.rx_gain_dbi) / 10.0);
   const double p_ref = pt * g * lambda * lambda / std::pow(2 * kTwoPi, 3);  // (4 pi)^3 with R = 1 m, sigma = 1 m^2
   return std::sqrt(2 * radar.hardware.system_impedance_ohm * p_ref * std::pow(10.0, tx_rx_leakage_db / 10.0));

@@ -10,6 +10,7 @@
 #include <complex>
 #include <nlohmann/json.hpp>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/range_doppler.h"
@@ -20,8 +21,6 @@ namespace {
 
 constexpr double kBoltzmann = 1.380649e-23;  // J/K
 constexpr double kNoiseTemperature = 290.0;  // K, reference temperature of the noise figure
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kLn2 = 0.69314718055994530942;   // median of a unit-mean exponential (noise cell power)
 constexpr double kMinCellSnrDb = 20.0;            // channel fit: static cells at least this far above the noise
 constexpr int kSineGrid = 1024;                   // channel fit: direction-sine search steps over [-1, 1]
 

@@ -1,6 +1,4 @@
 // Whole synthetic datasets: scene generation, simulation and the split by scene.
-// Needs the simulator (simulator.h); compiled to nothing where the sim module lacks it.
-#if __has_include("r2s2/sim/simulator.h")
 #include "r2s2/sim/procedural_dataset.h"
 
 #include <algorithm>
@@ -10,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/sim/simulator.h"
@@ -95,8 +94,9 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
   if (job.shard_count < 1 || job.shard_index < 0 || job.shard_index >= job.shard_count)
     throw Error("dataset: shard must be i/n with 0 <= i < n");
   if (job.out_dir.empty()) throw Error("dataset: an output directory is needed");
-  if (static_cast<long long>(job.scenes) * job.frames_per_scene > 999999)
-    throw Error("dataset: more than 999999 frames do not fit the dataset's 6-digit frame names");
+  if (static_cast<long long>(job.scenes) * job.frames_per_scene > kMaxFrameIndex)
+    throw Error("dataset: more than " + std::to_string(kMaxFrameIndex) +
+                " frames do not fit the dataset's 6-digit frame names");
   const double rate = job.frame_rate_hz > 0 ? job.frame_rate_hz
                       : job.radar.waveform.frame_period_s > 0 ? 1.0 / job.radar.waveform.frame_period_s
                                                               : 10.0;
@@ -197,4 +197,3 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
 }
 
 }  // namespace r2s2::sim
-#endif

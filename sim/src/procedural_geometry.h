@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "r2s2/sim/scene_description.h"
+#include "r2s2/core/constants.h"
 
 namespace r2s2::sim::procgen {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct V3 {
   double x = 0, y = 0, z = 0;

@@ -12,6 +12,7 @@
 
 #include "camera_output.h"
 #include "json_strict.h"
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/sim/synthesis.h"
@@ -24,7 +25,6 @@ using r2s2::detail::json;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDefaultFrameRate_hz = 10.0;  // when neither the job nor the radar gives one
 
 enum SeedPurpose : std::uint64_t { kTraceSeed = 11, kDeviceSeed = 12 };
@@ -308,7 +308,7 @@ SimulationSummary run_simulation(const SimulationJob& job) {
   const auto t_run = std::chrono::steady_clock::now();
   if (job.frames < 1) throw Error("sim: --frames must be at least 1");
   if (job.first_index < 0 || static_cast<long long>(job.first_index) + job.frames > 1000000)
-    throw Error("sim: frame indices must lie in 0..999999 (dataset format)");
+    throw Error("sim: frame indices must lie in 0.." + std::to_string(kMaxFrameIndex) + " (dataset format)");
   if (job.shard_count < 1 || job.shard_index < 0 || job.shard_index >= job.shard_count)
     throw Error("sim: shard " + std::to_string(job.shard_index) + "/" + std::to_string(job.shard_count) +
                 " is invalid (need 0 <= i < n)");

@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "eigen_native.h"
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/parallel.h"
 #include "r2s2/sim/synthesis.h"
@@ -23,7 +24,6 @@ namespace r2s2::sim {
 
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586476925;
 constexpr int kMaxOrder = 40;  // the group split keeps orders far below this
 
 using MatrixXcf = Eigen::Matrix<std::complex<float>, Eigen::Dynamic, Eigen::Dynamic>;

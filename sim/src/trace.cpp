@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/parallel.h"
 #include "ray_engine.h"
@@ -16,7 +17,6 @@
 namespace r2s2::sim {
 
 using detail::Affine;
-using detail::kPi;
 using detail::M3;
 using detail::V3;
 
@@ -224,7 +224,7 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
 
   // Radar equation constants.
   const double lambda = radar.wavelength_m();
-  const double pt = std::pow(10.0, (radar.hardware.tx_power_dbm - 30.0) / 10.0);
+  const double pt = dbm_to_watt(radar.hardware.tx_power_dbm);
   const double gt0 = std::pow(10.0, radar.antenna.tx_gain_dbi / 10.0), gr0 = std::pow(10.0, radar.antenna.rx_gain_dbi / 10.0);
   const double radar_constant = pt * lambda * lambda / std::pow(4 * kPi, 3);
   const double omega = 2 * kPi * radar.centre_frequency_hz();

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/baselines.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +17,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kChannels = 16;
 constexpr double kFloatEps = std::numeric_limits<float>::epsilon();
 // Values handed to the kernels are float: rounding a unit-modulus sample to cfloat moves it by up to

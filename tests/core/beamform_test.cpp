@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/beamform.h"
 
 #include <gtest/gtest.h>
@@ -15,8 +16,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 // "Lands in its bin": the argmax is the nearest bin to the exact fractional bin (targets are placed at
 // fractional offsets well away from .5, so the nearest bin is unambiguous).
 constexpr double kHalfBin = 0.5;

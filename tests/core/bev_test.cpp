@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/bev.h"
 
 #include <gtest/gtest.h>
@@ -11,7 +12,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Bilinear weights are computed in double and stored as float: values of order 1-100 keep ~1e-7 relative.
 constexpr double kFloatTolerance = 1e-5;  // relative
 // Pixels whose centre lies this close (relative) to the sector edge are not classified in the tests: which

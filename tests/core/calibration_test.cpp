@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/calibration.h"
 
 #include <gtest/gtest.h>
@@ -15,8 +16,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 // Per-channel gains with distinct magnitudes and phases (radians up to ~3).
 std::vector<cdouble> test_gains(std::size_t n) {

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/detection.h"
 
 #include <gtest/gtest.h>
@@ -17,7 +18,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Per-sample noise power of the scene: the weakest target sits 14 dB above the noise per channel, so its
 // azimuth and SNR are well measured, and the off-grid target's Hann sidelobes (-31 dB) stay below the noise.
 constexpr double kNoisePower = 5.0;

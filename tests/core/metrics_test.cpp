@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/metrics.h"
 
 #include <gtest/gtest.h>
@@ -14,7 +15,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Metrics are accumulated in double from exactly representable small test values: only double rounding remains.
 constexpr double kExact = 1e-12;
 // Beamformer values come out of a float FFT of O(1) inputs: a few float epsilons relative.

@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/resolution.h"
 
 #include <gtest/gtest.h>
@@ -17,7 +18,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kZ95 = 1.959963984540054;  // two-sided 95 % normal quantile
 // Wilson bounds are a few double operations from the closed form: rounding only.
 constexpr double kWilsonTol = 1e-12;

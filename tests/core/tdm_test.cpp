@@ -1,3 +1,4 @@
+#include "r2s2/core/constants.h"
 #include "r2s2/core/tdm.h"
 
 #include <gtest/gtest.h>
@@ -16,8 +17,6 @@
 namespace r2s2 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 // Azimuth error allowed: a fixed part for the FFT estimator's interpolation bias on 256 bins (a few hundredths
 // of a bin), plus kAzimuthSigmas noise standard deviations: the Cramer-Rao bound of a lambda/2 ULA,
 // std(sin az) = sqrt(6 / (snr L (L^2 - 1))) / pi, divided by cos(az), times kTaperLoss for the Hann taper.

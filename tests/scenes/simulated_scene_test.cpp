@@ -1,7 +1,5 @@
 // Generated scenes through the simulator: a simulated urban frame is not sparse, the material classes
 // match the simulator's table, and whole datasets split by scene, shard and resume.
-// Needs the simulator (simulator.h); compiled to nothing where the sim module lacks it.
-#if __has_include("r2s2/sim/simulator.h")
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -251,4 +249,3 @@ TEST(SimulatedScene, DatasetSharesOneDeviceDrawUnlessPerScene) {
 
 }  // namespace
 }  // namespace r2s2::sim
-#endif

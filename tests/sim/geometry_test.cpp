@@ -13,7 +13,6 @@ namespace r2s2::sim {
 namespace {
 
 using test::json;
-using test::kDeg;
 
 // A peak lands within one bin of its true position: the Hann main lobe is 4 bins wide and the plate's
 // extent and the frame's motion move the centroid by well under a bin.
@@ -95,7 +94,7 @@ TEST(Geometry, ReceivedPowerFollowsTheRadarEquation) {
   const double area = 0.5 * 0.5 / 2;
   for (double r : ranges) {
     TraceOptions to;
-    const double subtended_deg = 0.5 / r * 180 / test::kPi;
+    const double subtended_deg = 0.5 / r * 180 / kPi;
     to.azimuth_fov_deg = to.elevation_fov_deg = 1.5 * subtended_deg;
     to.ray_spacing_deg = subtended_deg / 100;
     to.merge_resolution_fraction = 100;  // one scatterer for the whole facet
@@ -111,7 +110,7 @@ TEST(Geometry, ReceivedPowerFollowsTheRadarEquation) {
     const double lambda = cfg.wavelength_m();
     const double gain = std::pow(10.0, (cfg.antenna.tx_gain_dbi + cfg.antenna.rx_gain_dbi) / 10);
     const double pt = std::pow(10.0, (cfg.hardware.tx_power_dbm - 30) / 10);
-    const double expected = pt * gain * lambda * lambda * 4 * area / (std::pow(4 * test::kPi, 3) * std::pow(r, 4));
+    const double expected = pt * gain * lambda * lambda * 4 * area / (std::pow(4 * kPi, 3) * std::pow(r, 4));
     EXPECT_NEAR(10 * std::log10(c.paths[0].power_w / expected), 0.0, kAbsoluteTolerance_db) << "range " << r;
   }
   // Least-squares slope of dB against log10(range).

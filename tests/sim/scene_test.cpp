@@ -162,8 +162,8 @@ TEST(Scene, AnimationInterpolationAndVelocities) {
   // The radar circles the Y axis at radius 2 with omega = pi/2: speed pi, angular velocity +Y.
   Pose p = scene.radar_pose(0.5);
   const double speed = std::sqrt(p.velocity_mps[0] * p.velocity_mps[0] + p.velocity_mps[2] * p.velocity_mps[2]);
-  EXPECT_NEAR(speed, test::kPi, kVelocityTolerance_mps);
-  EXPECT_NEAR(p.angular_velocity_radps[1], test::kPi / 2, 1e-6);
+  EXPECT_NEAR(speed, kPi, kVelocityTolerance_mps);
+  EXPECT_NEAR(p.angular_velocity_radps[1], kPi / 2, 1e-6);
   // At t = 0.5 the rotation is 45 deg: local -Z (0, 0, -2) maps to (-sqrt2, 0, -sqrt2).
   EXPECT_NEAR(p.position_m[0], -std::sqrt(2.0), kPositionTolerance_m);
   EXPECT_NEAR(p.position_m[2], -std::sqrt(2.0), kPositionTolerance_m);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/test_util.h"
+#include "r2s2/core/constants.h"
 #include "r2s2/core/fft.h"
 #include "r2s2/core/radar_config.h"
 #include "r2s2/core/range_doppler.h"
@@ -16,8 +17,6 @@
 
 namespace r2s2::test {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 // A fresh directory under the system temp dir, removed at the end of the test.
 class ScratchDir {

@@ -11,7 +11,6 @@
 namespace r2s2::sim {
 namespace {
 
-using test::kDeg;
 
 // synthesize() computes in float after exact phase reduction in double; errors of a few float ulps per
 // term, summed over a handful of terms, stay below 1e-5 of the amplitude.
@@ -179,7 +178,7 @@ TEST(Hardware, PhaseNoiseResidualFollowsTheRandomWalk) {
     residual += std::norm(std::complex<double>(noisy.data()[i]) - z);
     signal += std::norm(z);
   }
-  const double diffusion = 4 * test::kPi * test::kPi * 1e12 * std::pow(10.0, -80 / 10.0);
+  const double diffusion = 4 * kPi * kPi * 1e12 * std::pow(10.0, -80 / 10.0);
   const double expected = diffusion * 2 * range / kSpeedOfLight;
   // Sample mean over ~2e5 correlated samples and the 1/4-sample grid of the delay window: 10 %.
   constexpr double kRandomWalkTolerance = 0.1;
@@ -224,7 +223,7 @@ TEST(Hardware, LeakageToneHasItsRangeAndLevel) {
   // The reference: a 1 m^2 point target at 1 m through synthesize, scaled by the coupling.
   const double lambda = cfg.wavelength_m();
   const double pr = std::pow(10.0, (cfg.hardware.tx_power_dbm - 30) / 10) * std::pow(10.0, (cfg.antenna.tx_gain_dbi + cfg.antenna.rx_gain_dbi) / 10) *
-                    lambda * lambda / std::pow(4 * test::kPi, 3) * std::pow(10.0, -30 / 10.0);
+                    lambda * lambda / std::pow(4 * kPi, 3) * std::pow(10.0, -30 / 10.0);
   const double amplitude = std::sqrt(2 * cfg.hardware.system_impedance_ohm * pr) * volts_to_counts(cfg);
   double mean_power = 0;
   for (std::size_t i = 0; i < cube.size(); ++i) mean_power += std::norm(cube.data()[i]);

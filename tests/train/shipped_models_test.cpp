@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/point_targets.h"
@@ -27,7 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kPi = 3.14159265358979323846;
 // Relative error |y_completed - y_full| / |y_full| over the completed channels at the wave's peak cell.
 // The untrained control scores exactly 1: its output layer starts at zero, so it is zero-fill. The shipped
 // models, trained on scenes where a cell rarely holds one clean wave, complete a clean one conservatively:

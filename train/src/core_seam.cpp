@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/baselines.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/bev.h"
@@ -140,8 +141,7 @@ BirdsEye birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int n
   out.range_azimuth = Array2<float>(ra.rows(), ra.cols(), 0.0f);
   for (std::size_t r = 0; r < ra.rows(); ++r)
     std::copy(&ra(r, 0), &ra(r, 0) + ra.cols(), &out.range_azimuth(ra.rows() - 1 - r, 0));
-  constexpr double kDeg = 57.29577951308232;
-  if (!azimuth.empty()) out.az_min_deg = azimuth.front() * kDeg, out.az_max_deg = azimuth.back() * kDeg;
+  if (!azimuth.empty()) out.az_min_deg = azimuth.front() * kRadToDeg, out.az_max_deg = azimuth.back() * kRadToDeg;
   out.range_max_m = static_cast<double>(ranges) * radar.range_resolution_m();
   return out;
 }

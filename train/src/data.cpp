@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/window.h"
@@ -56,7 +57,6 @@ bool mirror_symmetric(const Partition& p) {
 }
 
 void augment_cube(RangeDopplerCube& cube, const Partition& partition, std::uint64_t seed) {
-  constexpr double kTwoPi = 6.283185307179586;
   std::uint64_t state = seed;
   // 2^24 phase steps: finer than float resolution of the rotated values.
   constexpr std::uint64_t kPhaseSteps = std::uint64_t{1} << 24;
@@ -102,7 +102,6 @@ std::vector<std::size_t> signal_cells(const RangeDopplerCube& cube, const std::v
   std::vector<std::size_t> out;
   if (channels == 0 || all.empty()) return out;
   std::nth_element(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2), all.end());
-  constexpr double kLn2 = 0.6931471805599453;
   const double noise = static_cast<double>(all[all.size() / 2]) / kLn2;
   const double threshold = noise * std::pow(10.0, threshold_db / 10.0) * channels;
   for (std::size_t i = 0; i < plane; ++i)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 
 namespace r2s2::train::detail {
@@ -57,9 +58,8 @@ void Adam::load_state(const std::map<std::string, torch::Tensor>& state, std::in
 
 double cosine_lr(const OptimizerConfig& c, std::int64_t step, std::int64_t total) {
   if (total <= 1) return c.lr_start;
-  const double pi = 3.14159265358979323846;
   const double t = static_cast<double>(std::min(step, total - 1)) / static_cast<double>(total - 1);
-  return c.lr_end + 0.5 * (c.lr_start - c.lr_end) * (1.0 + std::cos(pi * t));
+  return c.lr_end + 0.5 * (c.lr_start - c.lr_end) * (1.0 + std::cos(kPi * t));
 }
 
 }  // namespace r2s2::train::detail

@@ -5,6 +5,7 @@
 #include <array>
 #include <string>
 #include <vector>
+#include "r2s2/core/constants.h"
 
 namespace r2s2 {
 
@@ -101,7 +102,6 @@ struct RadarConfig {
   double velocity_of_bin(double k) const;
 };
 
-constexpr double kSpeedOfLight = 299792458.0;  // m/s
 
 // JSON I/O. `source` names the file or string in error messages.
 RadarConfig radar_config_from_json(const std::string& json_text, const std::string& source);

@@ -45,11 +45,6 @@ class RangeDopplerProcessor {
   std::unique_ptr<Impl> impl_;
 };
 
-// Multiplies each virtual channel by exp(-j 2 pi f_D slot T_chirp) per Doppler bin, so a moving target's
-// phase across transmitters matches a simultaneous MIMO capture. Valid for unaliased velocities (disambiguate_tdm
-// handles the rest). RangeDopplerProcessor does this itself (compensate_tdm); this is for cubes made elsewhere.
-void compensate_tdm_doppler(RangeDopplerCube& rd, const RadarConfig& config);
-
 // Reorders a TDM chirp stream, laid out (chirp in firing order = loop * tx_count + slot, rx, sample),
 // into an AdcCube with virtual channel = slot * rx_count + rx.
 AdcCube assemble_tdm(const Array3<cfloat>& chirps_rx_samples, const RadarConfig& config);

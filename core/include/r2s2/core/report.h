@@ -11,7 +11,6 @@ class HtmlReport {
   explicit HtmlReport(std::string title);
   void heading(const std::string& text, int level = 2);
   void paragraph(const std::string& text);
-  void preformatted(const std::string& text);
   void table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
              const std::string& caption = "");
   // path is relative to the report file; images in one call sit side by side.
