@@ -4,11 +4,7 @@
 #include <cmath>
 
 #include "r2s2/core/error.h"
-#include "r2s2/core/npy.h"
-#if __has_include("r2s2/core/image.h")
 #include "r2s2/core/image.h"
-#define R2S2_SIM_HAVE_IMAGE_IO 1
-#endif
 
 namespace r2s2::sim::detail {
 
@@ -16,7 +12,6 @@ std::vector<std::string> write_camera_frame(const std::string& stem, const Camer
   const std::size_t np = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
   if (img.width < 1 || img.height < 1 || img.rgb.size() != 3 * np || img.depth_m.size() != np || img.object_id.size() != np)
     throw Error(stem + ": camera image has inconsistent sizes");
-#ifdef R2S2_SIM_HAVE_IMAGE_IO
   std::vector<float> r(np), g(np), b(np);
   for (std::size_t i = 0; i < np; ++i) {
     r[i] = img.rgb[3 * i];
@@ -39,13 +34,6 @@ std::vector<std::string> write_camera_frame(const std::string& stem, const Camer
     }
   write_png(png, preview);
   return {exr, png};
-#else
-  const std::size_t h = static_cast<std::size_t>(img.height), w = static_cast<std::size_t>(img.width);
-  write_float_npy(stem + ".camera_rgb.npy", {h, w, 3}, img.rgb.data());
-  write_float_npy(stem + ".camera_depth.npy", {h, w}, img.depth_m.data());
-  write_float_npy(stem + ".camera_id.npy", {h, w}, img.object_id.data());
-  return {stem + ".camera_rgb.npy", stem + ".camera_depth.npy", stem + ".camera_id.npy"};
-#endif
 }
 
 }  // namespace r2s2::sim::detail
