@@ -208,12 +208,8 @@ void export_model(const std::string& checkpoint_path, const std::string& out_pat
 
 void write_untrained_checkpoint(const std::string& checkpoint_path, const std::string& out_path, std::uint64_t seed) {
   auto d = detail::load_checkpoint(checkpoint_path, true);
-  detail::ModelSpec spec;
-  spec.ula_channels = d.info.ula_channels;
-  spec.input_positions = d.info.partition.model_inputs;
-  spec.config = d.info.config.model;
   torch::manual_seed(seed);
-  detail::R2S2Net net(spec);
+  detail::R2S2Net net(detail::model_spec(d.info.config, d.info.partition));
   d.model = detail::module_state(*net);
   d.optimizer.clear();
   d.adam_step = 0;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -81,27 +82,22 @@ void render_frame(const std::string& prefix, const RangeDopplerCube& input, cons
                   const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft,
                   const RadarConfig& radar, const std::string& tag) {
   const BirdsEye bl = birds_eye(label, radar, nfft), bp = birds_eye(pred, radar, nfft), bi = birds_eye(input, radar, nfft);
-  const double top = max_db(bl.power);
-  // The input array has fewer channels: its own peak sets its scale so its shape stays visible.
-  write_power_map(prefix + "_bev_input.png", bi.power, bev_plot(bi, tag + " input array"));
-  MapPlot p = bev_plot(bp, tag + " predicted");
-  p.use_max_db = true;
-  p.max_db = top;
-  write_power_map(prefix + "_bev_pred.png", bp.power, p);
-  p = bev_plot(bl, tag + " label");
-  p.use_max_db = true;
-  p.max_db = top;
-  write_power_map(prefix + "_bev_label.png", bl.power, p);
-  write_power_map(prefix + "_ra_input.png", bi.range_azimuth, range_azimuth_plot(bi, tag + " input array"));
-  const double ra_top = max_db(bl.range_azimuth);
-  MapPlot q = range_azimuth_plot(bp, tag + " predicted");
-  q.use_max_db = true;
-  q.max_db = ra_top;
-  write_power_map(prefix + "_ra_pred.png", bp.range_azimuth, q);
-  q = range_azimuth_plot(bl, tag + " label");
-  q.use_max_db = true;
-  q.max_db = ra_top;
-  write_power_map(prefix + "_ra_label.png", bl.range_azimuth, q);
+  // One view (bird's-eye or range-azimuth) of the three arrays. The input array has fewer channels: its own
+  // peak sets its scale so its shape stays visible; predicted and label share the label's peak.
+  auto write_view = [&](const std::string& view, Array2<float> BirdsEye::*map,
+                        MapPlot (*plot)(const BirdsEye&, const std::string&)) {
+    write_power_map(prefix + "_" + view + "_input.png", bi.*map, plot(bi, tag + " input array"));
+    const double top = max_db(bl.*map);
+    for (const auto& [b, part, title] : {std::tuple<const BirdsEye&, const char*, const char*>{bp, "pred", " predicted"},
+                                         {bl, "label", " label"}}) {
+      MapPlot p = plot(b, tag + title);
+      p.use_max_db = true;
+      p.max_db = top;
+      write_power_map(prefix + "_" + view + "_" + part + ".png", b.*map, p);
+    }
+  };
+  write_view("bev", &BirdsEye::power, bev_plot);
+  write_view("ra", &BirdsEye::range_azimuth, range_azimuth_plot);
   if (label_channels.empty()) return;
   MapPlot rd;
   rd.x_label = "velocity (m/s)";

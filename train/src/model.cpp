@@ -277,6 +277,14 @@ torch::Tensor R2S2NetImpl::forward_local(const torch::Tensor& x) {
   return apply_cell_weights(out.reshape({b, n, cin, 2, r, d}), x);
 }
 
+ModelSpec model_spec(const TrainConfig& config, const Partition& partition) {
+  ModelSpec s;
+  s.ula_channels = partition.ula_channels;
+  s.input_positions = partition.model_inputs;
+  s.config = config.model;
+  return s;
+}
+
 std::int64_t count_parameters(torch::nn::Module& module) {
   std::int64_t n = 0;
   for (const auto& p : module.parameters()) n += p.numel();

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "r2s2/train/config.h"
+#include "r2s2/train/partition.h"
 
 namespace r2s2::train::detail {
 
@@ -92,6 +93,9 @@ class R2S2NetImpl : public torch::nn::Module {
   torch::nn::ModuleList local_hidden;
 };
 TORCH_MODULE(R2S2Net);
+
+// The network a config and a partition describe (the trainer, Reconstructor and checkpoints build it alike).
+ModelSpec model_spec(const TrainConfig& config, const Partition& partition);
 
 std::int64_t count_parameters(torch::nn::Module& module);
 

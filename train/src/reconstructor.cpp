@@ -53,11 +53,7 @@ Reconstructor::Reconstructor(const std::string& path, int threads) : impl_(std::
   CheckpointData d = load_checkpoint(path);
   impl_->path = path;
   impl_->info = d.info;
-  ModelSpec spec;
-  spec.ula_channels = d.info.ula_channels;
-  spec.input_positions = d.info.partition.model_inputs;
-  spec.config = d.info.config.model;
-  impl_->net = R2S2Net(spec);
+  impl_->net = R2S2Net(model_spec(d.info.config, d.info.partition));
   load_module_state(*impl_->net, d.model, path);
   impl_->net->eval();
   impl_->processor = std::make_unique<RangeDopplerProcessor>(d.info.radar, range_doppler_options(d.info.config.data));

@@ -32,14 +32,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ModelSpec model_spec(const TrainConfig& c, const Partition& p) {
-  ModelSpec s;
-  s.ula_channels = p.ula_channels;
-  s.input_positions = p.model_inputs;
-  s.config = c.model;
-  return s;
-}
-
 std::string describe_model(const ModelConfig& m) {
   std::ostringstream s;
   if (m.arch == ModelArch::Local)
