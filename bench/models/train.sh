@@ -32,11 +32,7 @@ run() { echo "+ $*" | tee -a "$LOG" >&2; "$@"; }
 
 PAPER_DATA="$BUILD_DIR/bench-paper-small/data"
 DATA_SEED=1
-if [ ! -f "$PAPER_DATA/manifest.json" ]; then  # the dataset step of bench/paper/run.sh (small)
-  run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway --scenes 24 \
-      --frames-per-scene 8 --frame-rate 2 --val-fraction 0.25 --seed "$DATA_SEED" --out "$PAPER_DATA" \
-      --threads "$THREADS" --quiet
-fi
+[ -f "$PAPER_DATA/manifest.json" ] || DATA_ONLY=1 bash "$ROOT/bench/paper/run.sh" "$BUILD_DIR" small
 TRANSFER="$BUILD_DIR/transfer-bench"
 needs_real=0
 for name in $MODELS; do case "$name" in awr1843-*) needs_real=1 ;; esac; done

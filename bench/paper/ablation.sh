@@ -21,10 +21,7 @@ THREADS=${THREADS:-2}
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 DATA="$BUILD_DIR/bench-paper-small/data"
 mkdir -p "$OUT"
-if [ ! -f "$DATA/manifest.json" ]; then  # bench/paper/run.sh's small dataset, same command
-  "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway --scenes 24 \
-      --frames-per-scene 8 --frame-rate 2 --val-fraction 0.25 --seed 1 --out "$DATA" --threads "$THREADS" --quiet
-fi
+[ -f "$DATA/manifest.json" ] || DATA_ONLY=1 bash "$ROOT/bench/paper/run.sh" "$BUILD_DIR" small
 
 # name | what changes | Python edit of the recipe dict c
 VARIANTS='recipe|the recipe itself (configs/train/RECIPE.json)|pass

@@ -10,7 +10,8 @@
 #   rewrite the generated part of docs/results.md, between its bench/paper markers; 0 = leave the docs alone),
 #   RECIPE (default paper: the training config configs/train/RECIPE.json every run starts from; a recipe other
 #   than paper writes its own block of docs/results.md, between bench/paper[RECIPE] markers, and its default
-#   OUT_DIR is BUILD_DIR/bench-paper-SCALE-RECIPE; it reuses BUILD_DIR/bench-paper-SCALE/data when present).
+#   OUT_DIR is BUILD_DIR/bench-paper-SCALE-RECIPE; it reuses BUILD_DIR/bench-paper-SCALE/data when present),
+#   DATA_ONLY (1: make the dataset and stop).
 set -euo pipefail
 
 BUILD_DIR=${1:-build}
@@ -56,6 +57,7 @@ echo "recipe $RECIPE ($CONFIG), scale $SCALE: $SCENES scenes x $FRAMES frames (u
 [ -L "$DATA" ] || run "$R2S2" dataset --radar "$ROOT/configs/radars/paper-16ch.json" --kinds urban,highway \
     --scenes "$SCENES" --frames-per-scene "$FRAMES" --frame-rate "$FRAME_RATE" --val-fraction "$VAL_FRACTION" \
     --seed "$DATA_SEED" --out "$DATA" --threads "$THREADS" --quiet
+[ "${DATA_ONLY:-0}" = 1 ] && exit 0  # DATA_ONLY=1: only this step (bench/paper/ablation.sh, bench/models/train.sh)
 
 # 2. One config per run, from the recipe; only task, loss switches, epochs, batch and the learning-rate
 #    schedule change (the paper recipe takes the scale's schedule; another recipe keeps its own learning rates
