@@ -207,6 +207,25 @@ void read_data(ObjectReader r, DataConfig& d) {
   r.finish();
 }
 
+void read_curriculum(ObjectReader r, CurriculumConfig& c) {
+  c.epochs = r.get_or<int>("epochs", c.epochs);
+  c.max_clusters = r.get_or<int>("max_clusters", c.max_clusters);
+  c.max_waves = r.get_or<int>("max_waves", c.max_waves);
+  c.snr_db_min = r.get_or<double>("snr_db_min", c.snr_db_min);
+  c.snr_db_max = r.get_or<double>("snr_db_max", c.snr_db_max);
+  c.weaker_db_max = r.get_or<double>("weaker_db_max", c.weaker_db_max);
+  c.max_azimuth_deg = r.get_or<double>("max_azimuth_deg", c.max_azimuth_deg);
+  c.device_errors = r.get_or<bool>("device_errors", c.device_errors);
+  if (c.epochs < 0) r.fail("epochs", "must be >= 0 (0 = no curriculum)");
+  if (c.max_clusters < 1 || c.max_clusters > 64) r.fail("max_clusters", "must be in 1..64");
+  if (c.max_waves < 1 || c.max_waves > 16) r.fail("max_waves", "must be in 1..16");
+  if (!(c.snr_db_min >= -30 && c.snr_db_min <= 120)) r.fail("snr_db_min", "must be in [-30, 120] dB");
+  if (!(c.snr_db_max >= c.snr_db_min && c.snr_db_max <= 120)) r.fail("snr_db_max", "must be in [snr_db_min, 120] dB");
+  if (!(c.weaker_db_max >= 0 && c.weaker_db_max <= 100)) r.fail("weaker_db_max", "must be in [0, 100] dB");
+  if (!(c.max_azimuth_deg >= 0 && c.max_azimuth_deg < 90)) r.fail("max_azimuth_deg", "must be in [0, 90) deg (0 = half the FOV)");
+  r.finish();
+}
+
 }  // namespace
 
 void TrainConfig::validate() const {
@@ -237,6 +256,9 @@ TrainConfig train_config_from_json(const std::string& text, const std::string& s
   if (top.has("loss")) read_loss(top.child("loss"), c.loss);
   if (top.has("optimizer")) read_optimizer(top.child("optimizer"), c.optimizer);
   if (top.has("data")) read_data(top.child("data"), c.data);
+  if (top.has("curriculum")) read_curriculum(top.child("curriculum"), c.curriculum);
+  if (c.curriculum.epochs > c.epochs)
+    top.fail("curriculum.epochs", "must not exceed epochs (" + std::to_string(c.epochs) + ")");
   top.finish();
   return c;
 }
@@ -293,6 +315,13 @@ std::string train_config_to_json(const TrainConfig& c) {
             {"crop_signal_threshold_db", c.data.crop_signal_threshold_db}};
   if (c.data.normalization == NormalizationMode::Fixed) d["normalization_scale"] = c.data.normalization_scale;
   j["data"] = d;
+  // Written only when on, so configs and checkpoints of runs without one stay as they were.
+  if (c.curriculum.epochs > 0)
+    j["curriculum"] = {{"epochs", c.curriculum.epochs}, {"max_clusters", c.curriculum.max_clusters},
+                       {"max_waves", c.curriculum.max_waves}, {"snr_db_min", c.curriculum.snr_db_min},
+                       {"snr_db_max", c.curriculum.snr_db_max}, {"weaker_db_max", c.curriculum.weaker_db_max},
+                       {"max_azimuth_deg", c.curriculum.max_azimuth_deg},
+                       {"device_errors", c.curriculum.device_errors}};
   return j.dump(2) + "\n";
 }
 

@@ -211,11 +211,16 @@ double FrameSource::estimate_fixed_scale(const std::vector<int>& frames, int max
 // ---- BatchLoader -----------------------------------------------------------------------------------------
 
 BatchLoader::BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads,
-                         int prefetch, CropSpec crop)
+                         int prefetch, CropSpec crop, const AnalyticFrames* analytic)
     : source_(source),
       batches_(std::move(batches)),
       prefetch_(static_cast<std::size_t>(std::max(1, prefetch))),
-      crop_(crop) {
+      crop_(crop),
+      analytic_(analytic) {
+  for (const auto& batch : batches_)
+    for (const auto& item : batch)
+      if (item.analytic_seed != 0 && !analytic_)
+        throw Error("BatchLoader: an analytic sample was requested without a curriculum (internal error)");
   const int n = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, batches_.size()))));
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker(); });
 }
@@ -244,7 +249,8 @@ Batch BatchLoader::build(std::size_t index) const {
   b.frames.assign(b.size, 0);
   for (int i = 0; i < b.size; ++i) {
     const LoadItem& it = items[i];
-    RangeDopplerCube cube = source_.ula_range_doppler(it.frame);
+    RangeDopplerCube cube = it.analytic_seed != 0 ? analytic_ula_range_doppler(source_, *analytic_, it.analytic_seed)
+                                                  : source_.ula_range_doppler(it.frame);
     if (it.augment_seed != 0) augment_cube(cube, source_.partition(), it.augment_seed);
     const std::vector<bool> known = source_.partition().known_mask(it.mask_seed, it.fixed_missing);
     const double divisor = normalization_divisor(cube, known, source_.normalization());

@@ -136,6 +136,18 @@ constexpr std::uint64_t kAugmentStream = 0x61756d656e74ULL;
 // Separates the crop seeds likewise.
 constexpr std::uint64_t kCropStream = 0x63726f70ULL;
 
+// And the analytic-frame seeds of curriculum epochs.
+constexpr std::uint64_t kAnalyticStream = 0x616e616c79ULL;  // "analy"
+
+// Curriculum epochs: every sample becomes an analytic frame, keeping its mask, augmentation and crop seeds.
+void make_analytic(std::vector<std::vector<LoadItem>>& batches) {
+  for (auto& batch : batches)
+    for (auto& item : batch) {
+      item.analytic_seed = mix64(item.mask_seed ^ kAnalyticStream) | 1;
+      item.frame = -1;
+    }
+}
+
 // The epoch's training samples: each frame crops_per_frame times (copy k of a frame gets its own mask,
 // augmentation and crop seeds; copy 0 keeps the seeds of a run without crops), in a seeded order.
 struct FrameCopy {
@@ -334,6 +346,18 @@ TrainSummary train_model(const TrainOptions& opt) {
               << (world > 1 ? ", data-parallel over " + std::to_string(world) + " ranks" : std::string()) << "\n";
   }
 
+  std::unique_ptr<AnalyticFrames> analytic;
+  if (cfg.curriculum.epochs > 0) {
+    analytic = std::make_unique<AnalyticFrames>();
+    analytic->config = cfg.curriculum;
+    if (cfg.curriculum.device_errors) analytic->device = load_device_errors(opt.dataset_dir, manifest.radar);
+    if (talk)
+      std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
+                << cfg.curriculum.max_clusters << " cells of 1-" << cfg.curriculum.max_waves << " plane waves, SNR "
+                << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB); device errors: "
+                << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off")) << "\n";
+  }
+
   const torch::Tensor input_index = index_tensor(partition.model_inputs);
   const torch::Tensor in_array = mask_tensor(partition.in_array);
   const auto weights = loss_weights(cfg.loss);
@@ -370,11 +394,12 @@ TrainSummary train_model(const TrainOptions& opt) {
     const auto epoch_start = Clock::now();
     const std::vector<FrameCopy> order = epoch_order(train_frames, cfg.data.crops_per_frame, cfg.seed, epoch);
     auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch, cfg.data.augment);
+    if (epoch <= cfg.curriculum.epochs) make_analytic(batches);
     std::vector<int> global_sizes;
     for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
       global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));
     BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches,
-                       crop_spec(cfg.data));
+                       crop_spec(cfg.data), analytic.get());
     net->train();
     double epoch_loss = 0, lr = 0;
     Batch b;

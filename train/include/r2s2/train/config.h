@@ -123,6 +123,24 @@ struct DataConfig {
   double crop_signal_threshold_db = 10; // dB above the frame's noise that makes a cell a signal cell; default 10
 };
 
+// Curriculum (docs/training.md): the first `epochs` epochs train on analytic frames instead of the dataset's.
+// An analytic frame is the exact beat signal (core point_targets.h) of 1..max_clusters range-Doppler locations,
+// each holding 1..max_waves plane waves at random azimuths, amplitudes and carrier phases, all at one random
+// range and radial velocity (anywhere in the unambiguous band, so every TDM alias parity occurs), with the
+// dataset's per-channel device errors (manifest provenance.device) on the echoes and white noise added. It
+// goes through the same range-Doppler chain, augmentation, masks and crops as a dataset frame; validation
+// stays on the dataset. Off by default.
+struct CurriculumConfig {
+  int epochs = 0;               // analytic epochs at the start of the run (counted in TrainConfig::epochs); 0 = off
+  int max_clusters = 4;         // range-Doppler locations per frame, drawn uniformly in 1..max_clusters; default 4
+  int max_waves = 3;            // plane waves per location, uniformly in 1..max_waves; default 3 (the 1 to 3)
+  double snr_db_min = 0.0;      // dB, per-channel SNR of the frame's strongest wave at its peak cell: uniform in
+  double snr_db_max = 40.0;     //   [snr_db_min, snr_db_max]; defaults 0 and 40
+  double weaker_db_max = 20.0;  // dB, every other wave is uniformly 0..this below the strongest; default 20
+  double max_azimuth_deg = 0.0; // deg, azimuths uniform in +- this; 0 = half the antenna's azimuth FOV
+  bool device_errors = true;    // apply the dataset's provenance.device errors (none recorded = ideal); default on
+};
+
 struct TrainConfig {
   std::uint64_t seed = 1;     // seeds weights, data order and missing-channel masks; default 1
   int epochs = 30;            // paper: about 30 to convergence
@@ -135,6 +153,7 @@ struct TrainConfig {
   LossConfig loss;
   OptimizerConfig optimizer;
   DataConfig data;
+  CurriculumConfig curriculum;
 
   void validate() const;  // throws r2s2::Error naming the key
 };

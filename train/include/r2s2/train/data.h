@@ -25,6 +25,7 @@
 #include "r2s2/core/radar_config.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/train/config.h"
+#include "r2s2/train/curriculum.h"
 #include "r2s2/train/partition.h"
 
 namespace r2s2::train {
@@ -116,6 +117,7 @@ struct LoadItem {
   int fixed_missing = 0;       // > 0: zero exactly this many channels (missing task evaluation)
   std::uint64_t augment_seed = 0;  // != 0: augment this sample (DataConfig::augment), drawn from this seed
   std::uint64_t crop_seed = 0;     // the loader's crop window is drawn from this seed (used when it crops)
+  std::uint64_t analytic_seed = 0; // != 0: the sample is analytic frame `analytic_seed` (curriculum.h), not `frame`
 };
 
 // Prepares batches in order on worker threads. At most `prefetch` batches exist at once (being built or
@@ -123,8 +125,9 @@ struct LoadItem {
 class BatchLoader {
  public:
   // crop: when active, every sample is a crop of its frame (the normalisation divisor is the whole frame's).
+  // analytic: makes the items with an analytic_seed (required when any has one).
   BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads, int prefetch,
-              CropSpec crop = {});
+              CropSpec crop = {}, const AnalyticFrames* analytic = nullptr);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -143,6 +146,7 @@ class BatchLoader {
   std::vector<std::vector<LoadItem>> batches_;
   std::size_t prefetch_;
   CropSpec crop_;
+  const AnalyticFrames* analytic_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::size_t, Batch> ready_;

@@ -1,0 +1,114 @@
+#include "r2s2/train/curriculum.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+
+#include "r2s2/core/constants.h"
+#include "r2s2/core/error.h"
+#include "r2s2/train/data.h"
+#include "r2s2/train/partition.h"
+
+namespace r2s2::train {
+
+namespace {
+
+// Portable uniform and Gaussian draws from a splitmix64 stream (std distributions differ between libraries).
+struct Stream {
+  std::uint64_t state;
+  double uniform() {  // [0, 1)
+    state += 0x9E3779B97F4A7C15ULL;
+    return static_cast<double>(mix64(state) >> 11) * 0x1.0p-53;
+  }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  int integer(int lo, int hi) { return lo + static_cast<int>(uniform_below(state, static_cast<std::uint64_t>(hi - lo + 1))); }
+  double gaussian() {  // Box-Muller; 1 - u keeps the log finite
+    const double u = 1.0 - uniform(), v = uniform();
+    return std::sqrt(-2.0 * std::log(u)) * std::cos(kTwoPi * v);
+  }
+};
+
+constexpr std::uint64_t kNoiseStream = 0x6e6f697365ULL;  // "noise"
+
+// Nearest range a cell can hold: echoes closer than a few bins sit in the DC/leakage region of real radars.
+constexpr double kMinRangeFraction = 0.05;
+// Farthest: the range FFT's last bins carry the anti-aliasing roll-off on real hardware.
+constexpr double kMaxRangeFraction = 0.9;
+
+}  // namespace
+
+AnalyticScene draw_analytic_scene(const RadarConfig& radar, const CurriculumConfig& c, std::uint64_t seed) {
+  Stream s{mix64(seed)};
+  AnalyticScene scene;
+  scene.snr_db = s.uniform(c.snr_db_min, c.snr_db_max);
+  const double max_az = (c.max_azimuth_deg > 0 ? c.max_azimuth_deg : 0.5 * radar.antenna.azimuth_fov_deg) * kDeg;
+  const double vmax = radar.max_velocity_mps();
+  const int clusters = s.integer(1, c.max_clusters);
+  for (int k = 0; k < clusters; ++k) {
+    const double range = s.uniform(kMinRangeFraction, kMaxRangeFraction) * radar.max_range_m();
+    const double velocity = s.uniform(-vmax, vmax);
+    const int waves = s.integer(1, c.max_waves);
+    for (int w = 0; w < waves; ++w) {
+      PointScatterer p;
+      p.range_m = range;
+      p.velocity_mps = velocity;
+      p.azimuth_rad = s.uniform(-max_az, max_az);
+      const double below_db = (k == 0 && w == 0) ? 0.0 : s.uniform(0.0, c.weaker_db_max);
+      p.amplitude = std::pow(10.0, -below_db / 20.0);
+      p.phase_rad = s.uniform(0.0, kTwoPi);
+      scene.targets.push_back(p);
+    }
+  }
+  return scene;
+}
+
+RangeDopplerCube analytic_ula_range_doppler(const FrameSource& source, const AnalyticFrames& analytic,
+                                            std::uint64_t seed) {
+  const RadarConfig& radar = source.manifest().radar;
+  const AnalyticScene scene = draw_analytic_scene(radar, analytic.config, seed);
+  PointTargetCubeOptions po;
+  po.threads = 1;  // the loader parallelises over samples
+  // Device errors act on the beat tone's amplitude and phase: for a real-sampling radar, the analytic
+  // (complex) tone times the error, then its real part, as a real receiver would record it.
+  const bool real = radar.waveform.sampling == Sampling::Real;
+  RadarConfig complex_radar = radar;
+  complex_radar.waveform.sampling = Sampling::Complex;
+  AdcCube echoes = point_target_cube(complex_radar, scene.targets, po);
+
+  const DeviceErrors& dev = analytic.device;
+  const std::size_t channels = echoes.dim(0), per_channel = echoes.dim(1) * echoes.dim(2);
+  for (std::size_t ch = 0; ch < channels; ++ch) {
+    const double gain_db = dev.channel_gains_db.empty() ? 0.0 : dev.channel_gains_db.at(ch);
+    const double phase_deg = dev.channel_phases_deg.empty() ? 0.0 : dev.channel_phases_deg.at(ch);
+    const auto g = std::polar(static_cast<float>(std::pow(10.0, gain_db / 20.0)), static_cast<float>(phase_deg * kDeg));
+    cfloat* x = echoes.plane(ch);
+    for (std::size_t i = 0; i < per_channel; ++i) x[i] = real ? cfloat((g * x[i]).real(), 0.0f) : g * x[i];
+  }
+
+  Stream ns{mix64(seed ^ kNoiseStream)};
+  AdcCube noise(echoes.dim(0), echoes.dim(1), echoes.dim(2));
+  for (std::size_t i = 0; i < noise.size(); ++i)
+    noise.data()[i] = cfloat(static_cast<float>(ns.gaussian()), real ? 0.0f : static_cast<float>(ns.gaussian()));
+
+  RangeDopplerCube rd = source.ula_range_doppler(echoes);
+  const RangeDopplerCube rd_noise = source.ula_range_doppler(noise);
+  const std::size_t ula = rd.dim(0), cells = rd.dim(1) * rd.dim(2);
+  double peak = 0, noise_power = 0;
+  for (std::size_t i = 0; i < cells; ++i) {
+    double p = 0;
+    for (std::size_t c = 0; c < ula; ++c) {
+      p += std::norm(rd.plane(c)[i]);
+      noise_power += std::norm(rd_noise.plane(c)[i]);
+    }
+    peak = std::max(peak, p / static_cast<double>(ula));
+  }
+  noise_power /= static_cast<double>(ula * cells);
+  if (!(peak > 0) || !(noise_power > 0))
+    throw Error("curriculum: analytic frame " + std::to_string(seed) + " has no echo or no noise power (radar '" +
+                radar.name + "')");
+  const auto k = static_cast<float>(std::sqrt(peak / (noise_power * std::pow(10.0, scene.snr_db / 10.0))));
+  for (std::size_t i = 0; i < rd.size(); ++i) rd.data()[i] += k * rd_noise.data()[i];
+  return rd;
+}
+
+}  // namespace r2s2::train
