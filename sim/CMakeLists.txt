@@ -11,8 +11,8 @@ endif()
 # (src/eigen_native.h), so no Eigen symbol built for this CPU can collide with core's.
 option(R2S2_SIM_NATIVE "Build the simulator's synthesis kernels for the build machine's CPU (-march=native)" ON)
 
-# The material table ships as scenes/materials.json and is compiled in as the default.
-set(R2S2_MATERIALS_JSON "${PROJECT_SOURCE_DIR}/scenes/materials.json")
+# The material table ships as scenes/reference/materials.json and is compiled in as the default.
+set(R2S2_MATERIALS_JSON "${PROJECT_SOURCE_DIR}/scenes/reference/materials.json")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${R2S2_MATERIALS_JSON}")
 file(READ "${R2S2_MATERIALS_JSON}" R2S2_MATERIALS_TEXT)
 configure_file(src/default_materials.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/default_materials.cpp" @ONLY)

@@ -8,7 +8,7 @@
 #include "command.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
-#include "r2s2/sim/procedural_dataset.h"
+#include "r2s2/pipeline/procedural_dataset.h"
 
 namespace r2s2::tools {
 namespace {
@@ -21,17 +21,17 @@ struct DatasetArgs {
   bool quiet = false, no_wheel_spin = false;
 };
 
-std::vector<sim::SceneKind> parse_kinds(const std::string& text) {
-  std::vector<sim::SceneKind> out;
+std::vector<scenes::SceneKind> parse_kinds(const std::string& text) {
+  std::vector<scenes::SceneKind> out;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(sim::parse_scene_kind(item));
+    if (!item.empty()) out.push_back(scenes::parse_scene_kind(item));
   if (out.empty()) throw Error("--kinds '" + text + "': list urban and/or highway, comma-separated");
   return out;
 }
 
-void print_progress(const sim::DatasetProgress& p) {
+void print_progress(const pipeline::DatasetProgress& p) {
   const int finished = p.done + p.skipped;
   std::fprintf(stderr, "\r%s %d/%d frames, scene %d/%d  %.2f frames/s  ETA %s   ",
                progress_bar(finished, p.total).c_str(), finished, p.total, p.scene + 1, p.scenes, p.frames_per_s,
@@ -63,7 +63,7 @@ void add_dataset(CLI::App& app) {
   cmd->add_flag("--no-wheel-spin", a->no_wheel_spin, "Do not animate wheel rotation in the scenes");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
-    sim::ProceduralDatasetJob job;
+    pipeline::ProceduralDatasetJob job;
     job.kinds = parse_kinds(a->kinds);
     job.scenes = a->scenes;
     job.frames_per_scene = a->frames;
@@ -74,11 +74,11 @@ void add_dataset(CLI::App& app) {
     job.frame_rate_hz = a->frame_rate;
     job.validation_fraction = a->val_fraction;
     job.scene.wheel_spin = !a->no_wheel_spin;
-    job.device_errors = sim::parse_device_errors(a->device_errors);
+    job.device_errors = pipeline::parse_device_errors(a->device_errors);
     parse_shard(a->shard, job.shard_index, job.shard_count);
     job.threads = resolve_threads(a->threads);
     if (!a->quiet && ::isatty(STDERR_FILENO)) job.progress = print_progress;
-    sim::ProceduralDatasetSummary s = sim::build_procedural_dataset(job);
+    pipeline::ProceduralDatasetSummary s = pipeline::build_procedural_dataset(job);
     std::cout << "dataset " << a->out << ": " << a->scenes << " scenes (" << s.scenes_written << " generated, "
               << s.scenes_reused << " reused by this shard), " << s.frames_written << " frames written, "
               << s.frames_skipped << " already done, " << s.total_s << " s\n  validation scenes:";

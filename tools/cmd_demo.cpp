@@ -13,7 +13,7 @@
 #include "r2s2/core/point_targets.h"
 #include "r2s2/core/report.h"
 #include "r2s2/core/resolution.h"
-#include "r2s2/sim/procedural_dataset.h"
+#include "r2s2/pipeline/procedural_dataset.h"
 #include "r2s2/train/evaluate.h"
 #include "r2s2/train/reconstructor.h"
 #include "r2s2/train/trainer.h"
@@ -91,7 +91,7 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
 
   // 1. Procedural scenes simulated into a dataset (split by scene).
   auto t0 = std::chrono::steady_clock::now();
-  sim::ProceduralDatasetJob job;
+  pipeline::ProceduralDatasetJob job;
   job.scenes = sc.scenes;
   job.frames_per_scene = sc.frames_per_scene;
   job.radar = radar;
@@ -100,7 +100,7 @@ void pipeline_stages(const DemoArgs& a, HtmlReport& report, std::vector<std::vec
   job.validation_fraction = 0.25;
   job.frame_rate_hz = 2.0;  // frames 0.5 s apart: more varied than consecutive 20 Hz frames for the same cost
   job.threads = threads;
-  const sim::ProceduralDatasetSummary ds = sim::build_procedural_dataset(job);
+  const pipeline::ProceduralDatasetSummary ds = pipeline::build_procedural_dataset(job);
   timings.push_back({"scenes + simulation", fmt(seconds_since(t0), 1)});
   std::cout << "demo: dataset of " << ds.frames_written + ds.frames_skipped << " frames\n";
   const DatasetManifest manifest = load_dataset_manifest(job.out_dir);

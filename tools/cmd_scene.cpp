@@ -6,7 +6,7 @@
 #include "command.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
-#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/scenes/procedural_scene.h"
 
 namespace r2s2::tools {
 namespace {
@@ -42,8 +42,8 @@ void add_scene(CLI::App& app) {
   cmd->add_flag("--embed", a->embed, ".gltf only: embed the buffer as a data URI instead of a .bin beside it");
   cmd->add_option("--params-out", a->params_out, "Also write the scene parameters (asset.extras.r2s2) to this JSON file");
   cmd->callback([a] {
-    sim::ProceduralSceneOptions o;
-    o.kind = sim::parse_scene_kind(a->kind);
+    scenes::ProceduralSceneOptions o;
+    o.kind = scenes::parse_scene_kind(a->kind);
     o.seed = a->seed;
     o.duration_s = a->duration;
     o.key_interval_s = a->key_interval;
@@ -56,10 +56,10 @@ void add_scene(CLI::App& app) {
     o.camera = !a->no_camera;
     o.wheel_spin = !a->no_wheel_spin;
     o.limb_motion = !a->no_limb_motion;
-    sim::ProceduralScene s = sim::generate_procedural_scene(o);
-    sim::GltfWriteOptions w;
+    scenes::ProceduralScene s = scenes::generate_procedural_scene(o);
+    scenes::GltfWriteOptions w;
     w.embed_buffer = a->embed;
-    sim::write_gltf_scene(s.scene, a->out, w);
+    scenes::write_gltf_scene(s.scene, a->out, w);
     if (!a->params_out.empty()) write_text_atomic(a->params_out, s.summary.parameters_json + "\n");
     const auto& m = s.summary;
     std::cout << "scene " << a->out << ": " << a->kind << ", seed " << a->seed << ", " << a->duration << " s\n"

@@ -44,7 +44,7 @@ void add_sim(CLI::App& app) {
   cmd->add_option("--shard", a->shard, "Simulate shard i of n (frames with index % n == i), e.g. 3/16");
   cmd->add_option("--threads", a->threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--options", a->options, "Simulator options JSON (docs/sim.md)")->check(CLI::ExistingFile);
-  cmd->add_option("--materials", a->materials, "Radar material table JSON (default: scenes/materials.json, built in)")
+  cmd->add_option("--materials", a->materials, "Radar material table JSON (default: scenes/reference/materials.json, built in)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--radar-node", a->radar_node, "Name of the radar node (default radar)");
   cmd->add_option("--camera-node", a->camera_node, "Name of the camera node (default camera)");

@@ -1,5 +1,5 @@
 #pragma once
-// The default radar material table (scenes/materials.json, compiled in by CMake).
+// The default radar material table (scenes/reference/materials.json, compiled in by CMake).
 namespace r2s2::sim::detail {
 const char* default_materials_json();
 }  // namespace r2s2::sim::detail

@@ -89,7 +89,7 @@ MaterialTable material_table_from_json(const std::string& text, const std::strin
 MaterialTable load_material_table(const std::string& path) { return material_table_from_json(read_text_file(path), path); }
 
 MaterialTable default_material_table() {
-  static const MaterialTable table = material_table_from_json(detail::default_materials_json(), "scenes/materials.json (built in)");
+  static const MaterialTable table = material_table_from_json(detail::default_materials_json(), "scenes/reference/materials.json (built in)");
   return table;
 }
 

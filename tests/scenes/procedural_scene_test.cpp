@@ -13,9 +13,9 @@
 #include "glb_reader.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
-#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/scenes/procedural_scene.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 namespace {
 
 using nlohmann::json;
@@ -405,14 +405,14 @@ TEST(ProceduralScene, SceneSeedsAreDistinctAndStable) {
 }
 
 }  // namespace
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 namespace {
 
-// The .glb files in scenes/ regenerate bit for bit from the options recorded in their asset extras.
+// The .glb files in scenes/reference/ regenerate bit for bit from the options recorded in their asset extras.
 TEST(ProceduralScene, ShippedReferenceScenesAreReproducible) {
-  const std::filesystem::path dir = std::filesystem::path(R2S2_SOURCE_DIR) / "scenes";
+  const std::filesystem::path dir = std::filesystem::path(R2S2_SOURCE_DIR) / "scenes" / "reference";
   int checked = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().extension() != ".glb") continue;
@@ -445,4 +445,4 @@ TEST(ProceduralScene, ShippedReferenceScenesAreReproducible) {
 }
 
 }  // namespace
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

@@ -26,7 +26,7 @@ done
 "$r2s2" scene --kind highway --seed 4 --duration 3 --embed --out "$out/highway-embedded.gltf" >/dev/null
 files+=("$out/urban-stationary.gltf" "$out/highway-embedded.gltf")
 # Shipped reference scenes too, when present.
-for f in "$src"/scenes/*.glb; do
+for f in "$src"/scenes/reference/*.glb; do
   [ -e "$f" ] && files+=("$f")
 done
 node "$tool/validate.js" --max-warnings 0 "${files[@]}"

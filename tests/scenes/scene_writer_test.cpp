@@ -8,9 +8,9 @@
 #include "glb_reader.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
-#include "r2s2/sim/scene_description.h"
+#include "r2s2/scenes/scene_description.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 namespace {
 
 // Floats round-trip doubles to about 1e-7 relative; coordinates here are O(10).
@@ -204,4 +204,4 @@ TEST(SceneAnimation, WorldMatrixComposesParents) {
 }
 
 }  // namespace
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

@@ -12,12 +12,16 @@
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/range_doppler.h"
-#include "r2s2/sim/procedural_dataset.h"
-#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/pipeline/procedural_dataset.h"
+#include "r2s2/scenes/procedural_scene.h"
 #include "r2s2/sim/scene.h"
 #include "r2s2/sim/simulator.h"
 
-namespace r2s2::sim {
+namespace r2s2::pipeline {
+
+using namespace r2s2::scenes;
+using namespace r2s2::sim;
+
 namespace {
 
 std::string source_dir() { return R2S2_SOURCE_DIR; }
@@ -115,7 +119,7 @@ TEST(SimulatedScene, MaterialClassesAreTheSimulatorsTable) {
   MaterialTable table = default_material_table();
   for (const auto& c : radar_material_classes()) {
     const RadarMaterial* m = table.find(c.name);
-    ASSERT_NE(m, nullptr) << c.name << " is not in scenes/materials.json";
+    ASSERT_NE(m, nullptr) << c.name << " is not in scenes/reference/materials.json";
     // The drawn ranges bracket the table's nominal values.
     EXPECT_GE(m->relative_permittivity, c.relative_permittivity.min) << c.name;
     EXPECT_LE(m->relative_permittivity, c.relative_permittivity.max) << c.name;
@@ -248,4 +252,4 @@ TEST(SimulatedScene, DatasetSharesOneDeviceDrawUnlessPerScene) {
 }
 
 }  // namespace
-}  // namespace r2s2::sim
+}  // namespace r2s2::pipeline

@@ -1,7 +1,7 @@
 #pragma once
 // Scenes for the simulator: a glTF 2.0 file (.gltf or .glb) with its node hierarchy, triangle meshes,
 // radar materials and animations, evaluated at any time. Conventions, the extras schema and the
-// material table: docs/sim.md and scenes/materials.json.
+// material table: docs/sim.md and scenes/reference/materials.json.
 //
 // Units are metres and seconds; glTF is right-handed with +Y up. The radar is the node named `radar`
 // (SceneOptions::radar_node); it looks along its local -Z with +Y up and +X to its right, like a glTF
@@ -30,9 +30,9 @@ struct MaterialTable {
   const RadarMaterial* find(const std::string& name) const;  // nullptr when absent
 };
 
-// The table compiled in from scenes/materials.json.
+// The table compiled in from scenes/reference/materials.json.
 MaterialTable default_material_table();
-// Parses a table in the scenes/materials.json schema; unknown keys and bad values throw r2s2::Error.
+// Parses a table in the scenes/reference/materials.json schema; unknown keys and bad values throw r2s2::Error.
 MaterialTable material_table_from_json(const std::string& json_text, const std::string& source);
 MaterialTable load_material_table(const std::string& path);
 
@@ -72,7 +72,7 @@ struct ObjectState {
 struct SceneOptions {
   std::string radar_node = "radar";    // name of the radar node; required
   std::string camera_node = "camera";  // name of the optional camera node; the radar pose is used when absent
-  std::string materials_path;          // material table JSON; empty = the built-in scenes/materials.json
+  std::string materials_path;          // material table JSON; empty = the built-in scenes/reference/materials.json
 };
 
 class Scene {

@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "r2s2/core/error.h"
-#include "r2s2/sim/scene_description.h"
+#include "r2s2/scenes/scene_description.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 namespace {
 
 using Mat4 = std::array<double, 16>;  // column-major
@@ -140,4 +140,4 @@ int find_node(const SceneDescription& scene, const std::string& name) {
   return -1;
 }
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

@@ -14,10 +14,11 @@
 #include <vector>
 
 #include "r2s2/core/radar_config.h"
-#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/scenes/procedural_scene.h"
 #include "r2s2/sim/sim_options.h"
+#include "r2s2/sim/synthesis.h"
 
-namespace r2s2::sim {
+namespace r2s2::pipeline {
 
 struct DatasetProgress {
   int done = 0;        // frames written by this run
@@ -39,16 +40,16 @@ std::string device_errors_name(DeviceErrors mode);         // "per-dataset", "pe
 DeviceErrors parse_device_errors(const std::string& name);  // throws r2s2::Error on anything else
 
 struct ProceduralDatasetJob {
-  std::vector<SceneKind> kinds{SceneKind::Urban, SceneKind::Highway};  // cycled over the scenes
+  std::vector<scenes::SceneKind> kinds{scenes::SceneKind::Urban, scenes::SceneKind::Highway};  // cycled over the scenes
   int scenes = 1;                   // K scenes
   int frames_per_scene = 1;         // M frames each
   RadarConfig radar;
-  SimOptions options;               // simulator options (the scenes' hardware draws apply by default)
+  sim::SimOptions options;             // simulator options (the scenes' hardware draws apply by default)
   std::string out_dir;
   std::uint64_t seed = 0;           // dataset seed: scene seeds and frame seeds derive from it
   double frame_rate_hz = 0;         // Hz; 0 = 1 / radar frame_period_s, or 10 Hz when that is 0
   double validation_fraction = 0.2; // share of scenes in the validation split (at least one when K >= 2)
-  ProceduralSceneOptions scene;     // template for every scene; kind, seed and duration are set per scene
+  scenes::ProceduralSceneOptions scene;   // template for every scene; kind, seed and duration are set per scene
   DeviceErrors device_errors = DeviceErrors::PerDataset;  // default: one device per dataset
   int shard_index = 0;              // frames with dataset index % shard_count == shard_index
   int shard_count = 1;
@@ -74,10 +75,10 @@ std::vector<bool> validation_scene_mask(int scenes, double validation_fraction, 
 // drawn once, uniformly from the scene ranges' channel_gain_error_db / channel_phase_error_deg when
 // options.scene_hardware is on (else options.hardware's, when channel_errors is on; else no errors), and
 // the per-channel values from them as resolve_device does, all from device_seed(job.seed).
-DeviceDraw dataset_device(const ProceduralDatasetJob& job);
+sim::DeviceDraw dataset_device(const ProceduralDatasetJob& job);
 
 // Generates (or reuses) the scenes this shard needs and simulates its frames. A rerun skips finished
 // frames; a scene file that differs from what the seed gives is an error (settings changed).
 ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& job);
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::pipeline

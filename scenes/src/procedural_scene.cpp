@@ -1,6 +1,6 @@
 // Procedural urban and highway scenes: layout (roads, buildings, roadside), traffic with collision-free
 // constant-speed lanes, people, the ego radar, radar materials and the recorded parameters.
-#include "r2s2/sim/procedural_scene.h"
+#include "r2s2/scenes/procedural_scene.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "procedural_models.h"
 #include "r2s2/core/error.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 
 using namespace procgen;
 
@@ -43,7 +43,7 @@ std::uint64_t derive_scene_seed(std::uint64_t dataset_seed, const std::string& k
   return hash_string(kind + "/" + std::to_string(scene_index), dataset_seed);
 }
 
-// Nominal values are those of scenes/materials.json (ITU-R P.2040 for building materials at 77 GHz,
+// Nominal values are those of scenes/reference/materials.json (ITU-R P.2040 for building materials at 77 GHz,
 // published 77 GHz values for the rest); the ranges spread them for sim-to-real robustness.
 const std::vector<RadarMaterialClass>& radar_material_classes() {
   static const std::vector<RadarMaterialClass> classes = {
@@ -1414,4 +1414,4 @@ ProceduralScene generate_procedural_scene(const ProceduralSceneOptions& options)
   return Generator(options).run();
 }
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

@@ -2,13 +2,13 @@
 // A neutral in-memory scene (meshes, nodes with TRS, materials with extras, animations, cameras) and its
 // glTF 2.0 writer. The procedural generator builds one of these; write_gltf_scene() turns it into a .glb
 // (binary, one JSON chunk and one BIN chunk) or a .gltf (JSON with an external .bin, or embedded).
-// Axes and units are glTF's: metres, +Y up, right-handed; see docs/conventions.md and scenes/README.md.
+// Axes and units are glTF's: metres, +Y up, right-handed; see docs/conventions.md and scenes/reference/README.md.
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 
 using Vec3d = std::array<double, 3>;
 using Quatd = std::array<double, 4>;  // (x, y, z, w), glTF order
@@ -113,4 +113,4 @@ int find_node(const SceneDescription& scene, const std::string& name);
 // Counts of what a scene holds, for summaries and tests.
 std::size_t count_triangles(const SceneDescription& scene);
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

@@ -5,7 +5,7 @@
 
 #include "r2s2/core/error.h"
 
-namespace r2s2::sim::procgen {
+namespace r2s2::scenes::procgen {
 
 namespace {
 std::uint64_t splitmix64(std::uint64_t& x) {
@@ -300,4 +300,4 @@ Quatd quat_multiply(const Quatd& a, const Quatd& b) {
           a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3], a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]};
 }
 
-}  // namespace r2s2::sim::procgen
+}  // namespace r2s2::scenes::procgen

@@ -7,7 +7,7 @@
 
 #include "procedural_geometry.h"
 
-namespace r2s2::sim::procgen {
+namespace r2s2::scenes::procgen {
 
 // Material indices into the scene's material list.
 struct Palette {
@@ -81,4 +81,4 @@ struct BuildingParams {
 SceneMesh make_building(Rng& rng, const Palette& pal, const BuildingParams& p, const std::string& name);
 BuildingParams draw_building(Rng& rng, const Palette& pal, double width, bool downtown);
 
-}  // namespace r2s2::sim::procgen
+}  // namespace r2s2::scenes::procgen

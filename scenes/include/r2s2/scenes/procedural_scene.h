@@ -3,16 +3,16 @@
 // buildings with windows; parked and moving traffic, cyclists and pedestrians; street furniture and
 // vegetation; the animated ego `radar` node (and an optional `camera` node). Materials carry radar
 // `extras`. Every random draw comes from the seed, and the seed, the options and every draw are written to
-// asset.extras.r2s2. Layout, extras schema and the documented ranges: scenes/README.md.
+// asset.extras.r2s2. Layout, extras schema and the documented ranges: scenes/reference/README.md.
 #include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "r2s2/sim/scene_description.h"
+#include "r2s2/scenes/scene_description.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 
 enum class SceneKind { Urban, Highway };
 std::string scene_kind_name(SceneKind kind);         // "urban", "highway"
@@ -70,9 +70,9 @@ struct ProceduralSceneOptions {
   bool limb_motion = true;  // swing pedestrians' legs and arms (micro-Doppler)
 };
 
-// A radar material class (the names of scenes/materials.json) and the ranges its parameters are drawn
+// A radar material class (the names of scenes/reference/materials.json) and the ranges its parameters are drawn
 // from, per material of a scene; each range brackets the table's nominal value. Written to every
-// material's extras in the simulator's schema (scenes/README.md).
+// material's extras in the simulator's schema (scenes/reference/README.md).
 struct RadarMaterialClass {
   std::string name;             // metal, concrete, brick, asphalt, glass, vegetation, human, wood, plastic, rubber, soil
   Range relative_permittivity;  // real part at 76-81 GHz
@@ -121,4 +121,4 @@ ProceduralScene generate_procedural_scene(const ProceduralSceneOptions& options)
 // not share scenes).
 std::uint64_t derive_scene_seed(std::uint64_t dataset_seed, const std::string& kind, int scene_index);
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

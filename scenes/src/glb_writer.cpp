@@ -10,9 +10,9 @@
 
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
-#include "r2s2/sim/scene_description.h"
+#include "r2s2/scenes/scene_description.h"
 
-namespace r2s2::sim {
+namespace r2s2::scenes {
 namespace {
 
 using nlohmann::json;
@@ -424,4 +424,4 @@ std::size_t count_triangles(const SceneDescription& scene) {
   return total;
 }
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::scenes

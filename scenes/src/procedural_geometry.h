@@ -9,10 +9,10 @@
 #include <unordered_map>
 #include <vector>
 
-#include "r2s2/sim/scene_description.h"
+#include "r2s2/scenes/scene_description.h"
 #include "r2s2/core/constants.h"
 
-namespace r2s2::sim::procgen {
+namespace r2s2::scenes::procgen {
 
 
 struct V3 {
@@ -121,4 +121,4 @@ Quatd quat_multiply(const Quatd& a, const Quatd& b);
 // Heading convention: heading 0 looks along -Z, positive headings turn toward +X (to the right).
 inline Quatd heading_quat(double heading_rad) { return axis_angle({0, 1, 0}, -heading_rad); }
 
-}  // namespace r2s2::sim::procgen
+}  // namespace r2s2::scenes::procgen

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-namespace r2s2::sim::procgen {
+namespace r2s2::scenes::procgen {
 namespace {
 
 using ZY = std::vector<std::array<double, 2>>;
@@ -720,4 +720,4 @@ SceneMesh make_building(Rng& rng, const Palette& pal, const BuildingParams& p, c
   return b.finish(name);
 }
 
-}  // namespace r2s2::sim::procgen
+}  // namespace r2s2::scenes::procgen

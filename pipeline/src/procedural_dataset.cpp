@@ -1,5 +1,5 @@
 // Whole synthetic datasets: scene generation, simulation and the split by scene.
-#include "r2s2/sim/procedural_dataset.h"
+#include "r2s2/pipeline/procedural_dataset.h"
 
 #include <algorithm>
 #include <chrono>
@@ -13,7 +13,11 @@
 #include "r2s2/core/io_util.h"
 #include "r2s2/sim/simulator.h"
 
-namespace r2s2::sim {
+namespace r2s2::pipeline {
+
+using namespace r2s2::scenes;
+using namespace r2s2::sim;
+
 namespace {
 
 std::uint64_t mix(std::uint64_t seed, std::uint64_t value) {
@@ -196,4 +200,4 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
   return summary;
 }
 
-}  // namespace r2s2::sim
+}  // namespace r2s2::pipeline
