@@ -35,6 +35,7 @@ add_subdirectory(scenes)
 add_subdirectory(sim)
 add_subdirectory(pipeline)
 add_subdirectory(train)
+add_subdirectory(demo)
 add_subdirectory(tools)
 add_subdirectory(bench)
 
