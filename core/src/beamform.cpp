@@ -61,20 +61,20 @@ std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
   return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";
 }
 
-void check_cube(const RangeDopplerCube& rd, const RadarConfig& config, const char* what) {
-  const std::size_t channels = static_cast<std::size_t>(config.num_virtual_channels());
+void check_cube(const RangeDopplerCube& rd, const RadarConfig& radar, const char* what) {
+  const std::size_t channels = static_cast<std::size_t>(radar.num_virtual_channels());
   if (rd.dim(0) != channels)
     throw Error(std::string(what) + ": range-Doppler cube has shape " + shape_text(rd.dim(0), rd.dim(1), rd.dim(2)) +
-                " but radar '" + config.name + "' has " + std::to_string(channels) + " virtual channels");
+                " but radar '" + radar.name + "' has " + std::to_string(channels) + " virtual channels");
   if (rd.dim(1) == 0 || rd.dim(2) == 0)
     throw Error(std::string(what) + ": range-Doppler cube " + shape_text(rd.dim(0), rd.dim(1), rd.dim(2)) +
                 " has no range or Doppler bins");
 }
 
-UniformLine require_ula(const RadarConfig& config, const char* what) {
-  UniformLine ula = config.azimuth_ula();
+UniformLine require_ula(const RadarConfig& radar, const char* what) {
+  UniformLine ula = radar.azimuth_ula();
   if (ula.channels.size() < 2 || !(ula.spacing_m > 0.0))
-    throw Error(std::string(what) + ": radar '" + config.name +
+    throw Error(std::string(what) + ": radar '" + radar.name +
                 "' has no azimuth ULA (needs at least 2 virtual channels on a uniform line along x)");
   return ula;
 }
@@ -140,12 +140,12 @@ std::vector<double> aperture_taper(const WindowSpec& spec, const std::vector<Vir
   return w;
 }
 
-double half_fov_rad(const RadarConfig& config) {
-  return std::min(0.5 * config.antenna.azimuth_fov_deg, 90.0) * kPi / 180.0;
+double half_fov_rad(const RadarConfig& radar) {
+  return std::min(0.5 * radar.antenna.azimuth_fov_deg, 90.0) * kPi / 180.0;
 }
 
-std::vector<double> angle_grid(const RadarConfig& config, int points) {
-  const double h = half_fov_rad(config);
+std::vector<double> angle_grid(const RadarConfig& radar, int points) {
+  const double h = half_fov_rad(radar);
   std::vector<double> g(points, 0.0);
   for (int i = 0; i < points && points > 1; ++i) g[i] = -h + 2.0 * h * i / (points - 1);
   return g;
@@ -277,11 +277,11 @@ Vec ula_values(const std::vector<cfloat>& cell, const UniformLine& ula) {
   return x;
 }
 
-std::vector<double> estimate_fft(const std::vector<cfloat>& cell, const RadarConfig& config, const BeamformOptions& o,
+std::vector<double> estimate_fft(const std::vector<cfloat>& cell, const RadarConfig& radar, const BeamformOptions& o,
                                   int max_targets) {
-  const UniformLine ula = require_ula(config, "estimate_azimuths");
+  const UniformLine ula = require_ula(radar, "estimate_azimuths");
   const int n = static_cast<int>(ula.channels.size());
-  const int bins = fft_azimuth_bins(config, o);
+  const int bins = fft_azimuth_bins(radar, o);
   const std::vector<double> taper = symmetric_taper(o.window, n);
   std::vector<cfloat, AlignedAllocator<cfloat>> buf(static_cast<std::size_t>(bins), cfloat(0, 0));
   const int h = bins / 2;
@@ -298,7 +298,7 @@ std::vector<double> estimate_fft(const std::vector<cfloat>& cell, const RadarCon
   for (int k = 0; k < bins; ++k) pmax = std::max(pmax, p[k] = std::norm(cdouble(buf[k])));
   if (!(pmax > 0.0)) return {};
   auto logp = [&](int k) { return std::log(p[static_cast<std::size_t>((k + bins) % bins)] + 1e-30 * pmax); };
-  const double lambda = config.wavelength_m(), period = lambda / ula.spacing_m;  // sine span of the bins
+  const double lambda = radar.wavelength_m(), period = lambda / ula.spacing_m;  // sine span of the bins
   std::vector<std::pair<double, double>> peaks;  // (sine, power)
   for (int k = 0; k < bins && bins >= 3; ++k) {
     const double l0 = logp(k), lm = logp(k - 1), lp = logp(k + 1);
@@ -341,7 +341,7 @@ std::string beamformer_name(BeamformerKind kind) {
   return "unknown";
 }
 
-void validate_beamform_options(const BeamformOptions& o, const RadarConfig& config, BeamformerKind kind) {
+void validate_beamform_options(const BeamformOptions& o, const RadarConfig& radar, BeamformerKind kind) {
   auto bad = [](const std::string& key, const std::string& why) {
     throw Error("beamform options: '" + key + "' " + why);
   };
@@ -357,12 +357,12 @@ void validate_beamform_options(const BeamformOptions& o, const RadarConfig& conf
   if (o.window.kind == WindowKind::Taylor && o.window.taylor_nbar < 2)
     bad("window.taylor_nbar", "is " + std::to_string(o.window.taylor_nbar) + ", must be >= 2");
   if (kind == BeamformerKind::Fft || kind == BeamformerKind::Music || kind == BeamformerKind::Esprit) {
-    const UniformLine ula = require_ula(config, "beamform");
+    const UniformLine ula = require_ula(radar, "beamform");
     const int n = static_cast<int>(ula.channels.size());
     if (kind != BeamformerKind::Fft) {
       if (o.subarray != 0 && (o.subarray < 2 || o.subarray > n))
         bad("subarray", "is " + std::to_string(o.subarray) + ", must be 2.." + std::to_string(n) +
-                            " (the ULA of radar '" + config.name + "' has " + std::to_string(n) + " elements)");
+                            " (the ULA of radar '" + radar.name + "' has " + std::to_string(n) + " elements)");
       const int L = resolve_subarray(o, n);
       if (o.sources >= L)
         bad("sources", "is " + std::to_string(o.sources) + ", must be below the subarray length " + std::to_string(L));
@@ -370,33 +370,33 @@ void validate_beamform_options(const BeamformOptions& o, const RadarConfig& conf
   }
 }
 
-int fft_azimuth_bins(const RadarConfig& config, const BeamformOptions& options) {
-  const UniformLine ula = require_ula(config, "fft beamform");
+int fft_azimuth_bins(const RadarConfig& radar, const BeamformOptions& options) {
+  const UniformLine ula = require_ula(radar, "fft beamform");
   return std::max(options.azimuth_bins, static_cast<int>(ula.channels.size()));
 }
 
-std::vector<double> fft_sine_axis(const RadarConfig& config, int bins) {
+std::vector<double> fft_sine_axis(const RadarConfig& radar, int bins) {
   if (bins < 1) throw Error("fft_sine_axis: bins is " + std::to_string(bins) + ", must be >= 1");
-  const UniformLine ula = require_ula(config, "fft_sine_axis");
-  const double scale = config.wavelength_m() / (bins * ula.spacing_m);
+  const UniformLine ula = require_ula(radar, "fft_sine_axis");
+  const double scale = radar.wavelength_m() / (bins * ula.spacing_m);
   std::vector<double> s(static_cast<std::size_t>(bins));
   for (int k = 0; k < bins; ++k) s[k] = (k - bins / 2) * scale;
   return s;
 }
 
-std::vector<double> azimuth_axis_rad(const RadarConfig& config, BeamformerKind kind, const BeamformOptions& o) {
-  validate_beamform_options(o, config, kind == BeamformerKind::Esprit ? BeamformerKind::Fft : kind);
+std::vector<double> azimuth_axis_rad(const RadarConfig& radar, BeamformerKind kind, const BeamformOptions& o) {
+  validate_beamform_options(o, radar, kind == BeamformerKind::Esprit ? BeamformerKind::Fft : kind);
   if (kind == BeamformerKind::Fft || kind == BeamformerKind::Esprit) {
-    std::vector<double> az = fft_sine_axis(config, fft_azimuth_bins(config, o));
+    std::vector<double> az = fft_sine_axis(radar, fft_azimuth_bins(radar, o));
     for (double& v : az) v = std::abs(v) <= 1.0 ? std::asin(v) : std::numeric_limits<double>::quiet_NaN();
     return az;
   }
-  return angle_grid(config, o.azimuth_bins);
+  return angle_grid(radar, o.azimuth_bins);
 }
 
-RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& config) {
-  check_cube(rd, config, "extract_ula");
-  const UniformLine ula = require_ula(config, "extract_ula");
+RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& radar) {
+  check_cube(rd, radar, "extract_ula");
+  const UniformLine ula = require_ula(radar, "extract_ula");
   RangeDopplerCube out(ula.channels.size(), rd.dim(1), rd.dim(2));
   const std::size_t plane = rd.dim(1) * rd.dim(2);
   for (std::size_t i = 0; i < ula.channels.size(); ++i)
@@ -405,19 +405,19 @@ RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& conf
   return out;
 }
 
-RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& options) {
+RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& radar, const BeamformOptions& options) {
   RdaCube out;
-  fft_beamform_into(rd, config, options, out);
+  fft_beamform_into(rd, radar, options, out);
   return out;
 }
 
-void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& o, RdaCube& out,
+void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& radar, const BeamformOptions& o, RdaCube& out,
                        RangeAzimuthMap* range_azimuth) {
-  validate_beamform_options(o, config, BeamformerKind::Fft);
-  check_cube(rd, config, "fft beamform");
-  const UniformLine ula = require_ula(config, "fft beamform");
+  validate_beamform_options(o, radar, BeamformerKind::Fft);
+  check_cube(rd, radar, "fft beamform");
+  const UniformLine ula = require_ula(radar, "fft beamform");
   const int n = static_cast<int>(ula.channels.size());
-  const int bins = fft_azimuth_bins(config, o);
+  const int bins = fft_azimuth_bins(radar, o);
   const std::size_t R = rd.dim(1), D = rd.dim(2), B = static_cast<std::size_t>(bins);
   if (out.dim(0) != R || out.dim(1) != D || out.dim(2) != B) out = RdaCube(R, D, B);
   if (range_azimuth && (range_azimuth->rows() != R || range_azimuth->cols() != B))
@@ -481,29 +481,29 @@ RangeAzimuthMap range_azimuth_power(const RdaCube& rda, int threads) {
   return out;
 }
 
-RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig& config, BeamformerKind kind,
+RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig& radar, BeamformerKind kind,
                                   const BeamformOptions& o) {
   if (kind == BeamformerKind::Fft || kind == BeamformerKind::Esprit) {
     RdaCube beams;
     RangeAzimuthMap map;
-    fft_beamform_into(rd, config, o, beams, &map);
+    fft_beamform_into(rd, radar, o, beams, &map);
     return map;
   }
-  validate_beamform_options(o, config, kind);
-  check_cube(rd, config, "range_azimuth_map");
+  validate_beamform_options(o, radar, kind);
+  check_cube(rd, radar, "range_azimuth_map");
   const std::size_t R = rd.dim(1), D = rd.dim(2);
-  const std::vector<double> grid = angle_grid(config, o.azimuth_bins);
+  const std::vector<double> grid = angle_grid(radar, o.azimuth_bins);
   const Eigen::Index A = static_cast<Eigen::Index>(grid.size());
-  const double lambda = config.wavelength_m();
+  const double lambda = radar.wavelength_m();
   RangeAzimuthMap out(R, grid.size(), 0.0f);
 
   if (kind == BeamformerKind::Bartlett || kind == BeamformerKind::Capon) {
-    const std::vector<VirtualChannel> va = config.virtual_array();
+    const std::vector<VirtualChannel> va = radar.virtual_array();
     const Eigen::Index N = static_cast<Eigen::Index>(va.size());
     Mat S(N, A);
     for (Eigen::Index a = 0; a < A; ++a) S.col(a) = steering(va, grid[static_cast<std::size_t>(a)], lambda);
     if (kind == BeamformerKind::Bartlett) {
-      const std::vector<double> w = aperture_taper(o.window, va, config.azimuth_ula().spacing_m);
+      const std::vector<double> w = aperture_taper(o.window, va, radar.azimuth_ula().spacing_m);
       for (Eigen::Index i = 0; i < N; ++i) S.row(i) *= w[static_cast<std::size_t>(i)];
     }
     parallel_for(R, o.threads, [&](std::size_t r0, std::size_t r1) {
@@ -533,7 +533,7 @@ RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig&
   }
 
   // MUSIC over the ULA.
-  const UniformLine ula = require_ula(config, "range_azimuth_map");
+  const UniformLine ula = require_ula(radar, "range_azimuth_map");
   const int n = static_cast<int>(ula.channels.size()), L = resolve_subarray(o, n), K = n - L + 1;
   Mat S(L, A);
   for (Eigen::Index a = 0; a < A; ++a) S.col(a) = ula_steering(L, ula.spacing_m, grid[static_cast<std::size_t>(a)], lambda);
@@ -559,24 +559,24 @@ RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig&
   return out;
 }
 
-std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const RadarConfig& config, BeamformerKind kind,
+std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const RadarConfig& radar, BeamformerKind kind,
                                       const BeamformOptions& o, int max_targets) {
-  validate_beamform_options(o, config, kind);
+  validate_beamform_options(o, radar, kind);
   if (max_targets < 1) throw Error("estimate_azimuths: max_targets is " + std::to_string(max_targets) + ", must be >= 1");
-  const std::size_t channels = static_cast<std::size_t>(config.num_virtual_channels());
+  const std::size_t channels = static_cast<std::size_t>(radar.num_virtual_channels());
   if (cell.size() != channels)
-    throw Error("estimate_azimuths: cell has " + std::to_string(cell.size()) + " values but radar '" + config.name +
+    throw Error("estimate_azimuths: cell has " + std::to_string(cell.size()) + " values but radar '" + radar.name +
                 "' has " + std::to_string(channels) + " virtual channels");
   for (std::size_t i = 0; i < cell.size(); ++i)
     if (!std::isfinite(cell[i].real()) || !std::isfinite(cell[i].imag()))
       throw Error("estimate_azimuths: channel " + std::to_string(i) + " is not finite");
 
-  if (kind == BeamformerKind::Fft) return estimate_fft(cell, config, o, max_targets);
-  const double lambda = config.wavelength_m();
+  if (kind == BeamformerKind::Fft) return estimate_fft(cell, radar, o, max_targets);
+  const double lambda = radar.wavelength_m();
 
   std::vector<double> out;
   if (kind == BeamformerKind::Bartlett || kind == BeamformerKind::Capon) {
-    const std::vector<VirtualChannel> va = config.virtual_array();
+    const std::vector<VirtualChannel> va = radar.virtual_array();
     const int N = static_cast<int>(va.size());
     Vec x(N);
     for (int i = 0; i < N; ++i) x(i) = cdouble(cell[static_cast<std::size_t>(i)]);
@@ -585,7 +585,7 @@ std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const Rad
     Eigen::VectorXd w;
     Mat cov_inv;
     if (kind == BeamformerKind::Bartlett) {
-      const std::vector<double> taper = aperture_taper(o.window, va, config.azimuth_ula().spacing_m);
+      const std::vector<double> taper = aperture_taper(o.window, va, radar.azimuth_ula().spacing_m);
       w = Eigen::Map<const Eigen::VectorXd>(taper.data(), N);
       f = [&](double az) { return std::norm(steering(va, az, lambda).cwiseProduct(w).dot(x)); };
     } else {
@@ -597,7 +597,7 @@ std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const Rad
         return static_cast<double>(N) * N / a.dot(cov_inv * a).real();
       };
     }
-    for (const auto& pk : refined_peaks(f, angle_grid(config, search_points(o, N)))) {
+    for (const auto& pk : refined_peaks(f, angle_grid(radar, search_points(o, N)))) {
       if (static_cast<int>(out.size()) == max_targets) break;
       out.push_back(pk.first);
     }
@@ -605,7 +605,7 @@ std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const Rad
   }
 
   // MUSIC and ESPRIT: one snapshot, forward-backward smoothed over subarrays of the ULA.
-  const UniformLine ula = require_ula(config, "estimate_azimuths");
+  const UniformLine ula = require_ula(radar, "estimate_azimuths");
   const int n = static_cast<int>(ula.channels.size()), L = resolve_subarray(o, n), K = n - L + 1;
   const Vec x = ula_values(cell, ula);
   if (!(x.squaredNorm() > 0.0)) return {};
@@ -615,7 +615,7 @@ std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const Rad
   std::vector<double> found;
   if (kind == BeamformerKind::Music) {
     auto f = [&](double az) { return music_pseudospectrum(sub.noise, ula_steering(L, ula.spacing_m, az, lambda)); };
-    for (const auto& pk : refined_peaks(f, angle_grid(config, search_points(o, n)))) {
+    for (const auto& pk : refined_peaks(f, angle_grid(radar, search_points(o, n)))) {
       if (static_cast<int>(found.size()) == sub.order) break;
       found.push_back(pk.first);
     }

@@ -50,14 +50,14 @@ Array2<std::uint8_t> local_peak_mask(const Array2<float>& power, const Array2<st
   return peaks;
 }
 
-std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarConfig& config,
+std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarConfig& radar,
                                       const AngleEstimator& estimator, const DetectionOptions& options) {
-  const std::size_t C = static_cast<std::size_t>(config.num_virtual_channels());
-  const std::size_t R = static_cast<std::size_t>(config.range_bins());
-  const std::size_t D = static_cast<std::size_t>(config.waveform.chirp_loops_per_frame);
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  const std::size_t R = static_cast<std::size_t>(radar.range_bins());
+  const std::size_t D = static_cast<std::size_t>(radar.waveform.chirp_loops_per_frame);
   if (rd.dim(0) != C || rd.dim(1) != R || rd.dim(2) != D)
     throw Error("detection: range-Doppler cube has shape " + shape_text(rd.dim(0), rd.dim(1), rd.dim(2)) +
-                " but radar '" + config.name + "' gives (virtual channels, range bins, Doppler bins) = " +
+                " but radar '" + radar.name + "' gives (virtual channels, range bins, Doppler bins) = " +
                 shape_text(C, R, D));
   if (!estimator) throw Error("detection: no angle estimator given");
   if (options.max_targets_per_cell < 1)
@@ -99,8 +99,8 @@ std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarCon
       Detection det;
       det.range_bin = static_cast<int>(c.r);
       det.doppler_bin = static_cast<int>(c.d);
-      det.range_m = config.range_of_bin(static_cast<double>(c.r));
-      det.velocity_mps = config.velocity_of_bin(static_cast<double>(c.d));
+      det.range_m = radar.range_of_bin(static_cast<double>(c.r));
+      det.velocity_mps = radar.velocity_of_bin(static_cast<double>(c.d));
       det.azimuth_deg = az * 180.0 / kPi;
       det.x_m = det.range_m * std::sin(az);
       det.y_m = det.range_m * std::cos(az);

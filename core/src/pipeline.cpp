@@ -42,8 +42,8 @@ constexpr int kMinPlotWidth = 360;
 
 }  // namespace
 
-FrameProcessor::FrameProcessor(const RadarConfig& config, const ProcessOptions& options)
-    : config_(config), options_(with_threads(options)), range_doppler_(config, options_.range_doppler) {}
+FrameProcessor::FrameProcessor(const RadarConfig& radar, const ProcessOptions& options)
+    : config_(radar), options_(with_threads(options)), range_doppler_(radar, options_.range_doppler) {}
 
 ProcessedFrame FrameProcessor::process(const AdcCube& adc) const {
   ProcessedFrame f;

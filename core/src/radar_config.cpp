@@ -6,7 +6,7 @@
 #include <map>
 #include <sstream>
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 
@@ -332,9 +332,9 @@ std::string radar_config_to_json(const RadarConfig& c) {
   return j.dump(2) + "\n";
 }
 
-void save_radar_config(const RadarConfig& config, const std::string& path) {
-  config.validate();
-  write_text_atomic(path, radar_config_to_json(config));
+void save_radar_config(const RadarConfig& radar, const std::string& path) {
+  radar.validate();
+  write_text_atomic(path, radar_config_to_json(radar));
 }
 
 }  // namespace r2s2

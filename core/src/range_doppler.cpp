@@ -17,8 +17,8 @@ std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
 }
 
 // Per-Doppler-bin phase exp(-j 2 pi f_D slot T_chirp) that undoes transmitter `slot`'s TDM delay.
-std::vector<cfloat> tdm_rotation(const RadarConfig& config, int slot, int doppler_bins) {
-  const double tc = config.chirp_period_s(), tl = config.loop_period_s();
+std::vector<cfloat> tdm_rotation(const RadarConfig& radar, int slot, int doppler_bins) {
+  const double tc = radar.chirp_period_s(), tl = radar.loop_period_s();
   std::vector<cfloat> rot(static_cast<std::size_t>(doppler_bins));
   for (int k = 0; k < doppler_bins; ++k) {
     const double fd = (k - doppler_bins / 2) / (doppler_bins * tl);
@@ -29,7 +29,7 @@ std::vector<cfloat> tdm_rotation(const RadarConfig& config, int slot, int dopple
 }  // namespace
 
 struct RangeDopplerProcessor::Impl {
-  RadarConfig config;
+  RadarConfig radar;
   RangeDopplerOptions options;
   int channels = 0, chirps = 0, samples = 0, range_bins = 0;
   bool real = false;
@@ -39,21 +39,21 @@ struct RangeDopplerProcessor::Impl {
   std::vector<std::vector<cfloat>> tdm_rotation;  // per channel; empty when it needs none (slot 0 or disabled)
 };
 
-RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options)
+RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& radar, const RangeDopplerOptions& options)
     : impl_(std::make_unique<Impl>()) {
-  config.validate();
+  radar.validate();
   if (options.disambiguate_tdm &&
       (!std::isfinite(options.disambiguation.gate_db) || options.disambiguation.fft_bins < 1 ||
        !(options.disambiguation.min_coherence >= 0 && options.disambiguation.min_coherence <= 1)))
     throw Error("range-Doppler: TDM disambiguation needs a finite gate_db, fft_bins >= 1 and min_coherence in [0, 1]");
   Impl& m = *impl_;
-  m.config = config;
+  m.radar = radar;
   m.options = options;
-  m.channels = config.num_virtual_channels();
-  m.chirps = config.waveform.chirp_loops_per_frame;
-  m.samples = config.waveform.samples_per_chirp;
-  m.real = config.waveform.sampling == Sampling::Real;
-  m.range_bins = config.range_bins();
+  m.channels = radar.num_virtual_channels();
+  m.chirps = radar.waveform.chirp_loops_per_frame;
+  m.samples = radar.waveform.samples_per_chirp;
+  m.real = radar.waveform.sampling == Sampling::Real;
+  m.range_bins = radar.range_bins();
   m.range_window = make_window(options.range_window, m.samples);
   m.doppler_window = make_window(options.doppler_window, m.chirps);
   // Multiplying chirp m by (-1)^m moves the spectrum by N/2 bins: an fftshift at no cost (even N only).
@@ -63,15 +63,15 @@ RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& config, const Ra
       if (c % 2) m.doppler_window[c] = -m.doppler_window[c];
   // TDM compensation is applied per channel right after its Doppler FFT, while the plane is in cache.
   m.tdm_rotation.resize(static_cast<std::size_t>(m.channels));
-  if (options.compensate_tdm && config.num_tx_in_order() > 1) {
-    const std::vector<VirtualChannel> va = config.virtual_array();
+  if (options.compensate_tdm && radar.num_tx_in_order() > 1) {
+    const std::vector<VirtualChannel> va = radar.virtual_array();
     for (std::size_t ch = 0; ch < va.size(); ++ch)
-      if (va[ch].tdm_slot != 0) m.tdm_rotation[ch] = tdm_rotation(config, va[ch].tdm_slot, m.chirps);
+      if (va[ch].tdm_slot != 0) m.tdm_rotation[ch] = tdm_rotation(radar, va[ch].tdm_slot, m.chirps);
   }
 }
 
 RangeDopplerProcessor::~RangeDopplerProcessor() = default;
-const RadarConfig& RangeDopplerProcessor::config() const { return impl_->config; }
+const RadarConfig& RangeDopplerProcessor::radar() const { return impl_->radar; }
 const RangeDopplerOptions& RangeDopplerProcessor::options() const { return impl_->options; }
 int RangeDopplerProcessor::range_bins() const { return impl_->range_bins; }
 int RangeDopplerProcessor::doppler_bins() const { return impl_->chirps; }
@@ -87,7 +87,7 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
   if (adc.dim(0) != static_cast<std::size_t>(m.channels) || adc.dim(1) != static_cast<std::size_t>(m.chirps) ||
       adc.dim(2) != static_cast<std::size_t>(m.samples))
     throw Error("range-Doppler: ADC cube has shape " + shape_text(adc.dim(0), adc.dim(1), adc.dim(2)) + " but radar '" +
-                m.config.name + "' needs (virtual channels, chirps, samples) = " +
+                m.radar.name + "' needs (virtual channels, chirps, samples) = " +
                 shape_text(m.channels, m.chirps, m.samples));
   if (out.dim(0) != static_cast<std::size_t>(m.channels) || out.dim(1) != static_cast<std::size_t>(m.range_bins) ||
       out.dim(2) != static_cast<std::size_t>(m.chirps))
@@ -166,21 +166,21 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
   });
   // 6. TDM Doppler disambiguation: needs every channel of a cell, so after the per-channel pass.
   TdmDisambiguationSummary summary;
-  summary.tx_count = m.config.num_tx_in_order();
+  summary.tx_count = m.radar.num_tx_in_order();
   if (m.options.compensate_tdm && m.options.disambiguate_tdm && summary.tx_count > 1) {
     TdmDisambiguationOptions dopt = m.options.disambiguation;
     dopt.threads = m.options.threads;
-    summary = disambiguate_tdm(out, m.config, dopt);
+    summary = disambiguate_tdm(out, m.radar, dopt);
   }
   if (tdm) *tdm = std::move(summary);
 }
 
-AdcCube assemble_tdm(const Array3<cfloat>& raw, const RadarConfig& config) {
-  const std::size_t ntx = config.num_tx_in_order(), nrx = config.num_rx();
-  const std::size_t loops = config.waveform.chirp_loops_per_frame, S = config.waveform.samples_per_chirp;
+AdcCube assemble_tdm(const Array3<cfloat>& raw, const RadarConfig& radar) {
+  const std::size_t ntx = radar.num_tx_in_order(), nrx = radar.num_rx();
+  const std::size_t loops = radar.waveform.chirp_loops_per_frame, S = radar.waveform.samples_per_chirp;
   if (raw.dim(0) != loops * ntx || raw.dim(1) != nrx || raw.dim(2) != S)
     throw Error("TDM assembly: chirp stream has shape " + shape_text(raw.dim(0), raw.dim(1), raw.dim(2)) +
-                " but radar '" + config.name + "' needs (chirps, rx, samples) = " + shape_text(loops * ntx, nrx, S));
+                " but radar '" + radar.name + "' needs (chirps, rx, samples) = " + shape_text(loops * ntx, nrx, S));
   AdcCube out(ntx * nrx, loops, S);
   for (std::size_t l = 0; l < loops; ++l)
     for (std::size_t slot = 0; slot < ntx; ++slot)

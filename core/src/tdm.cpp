@@ -33,12 +33,12 @@ double median_noise_power(const RangeDopplerCube& rd) {
   return static_cast<double>(p[mid]) / kLn2;
 }
 
-TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& config,
+TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& radar,
                                           const TdmDisambiguationOptions& options) {
-  const int N = config.num_tx_in_order();
-  const std::size_t C = static_cast<std::size_t>(config.num_virtual_channels());
+  const int N = radar.num_tx_in_order();
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
   if (rd.dim(0) != C)
-    throw Error("TDM disambiguation: cube has " + std::to_string(rd.dim(0)) + " channels but radar '" + config.name +
+    throw Error("TDM disambiguation: cube has " + std::to_string(rd.dim(0)) + " channels but radar '" + radar.name +
                 "' has " + std::to_string(C));
   if (!std::isfinite(options.gate_db)) throw Error("TDM disambiguation: gate_db must be finite");
   if (!(options.min_coherence >= 0 && options.min_coherence <= 1))
@@ -49,8 +49,8 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
   s.tx_count = N;
   if (N < 2) return s;
 
-  const std::vector<VirtualChannel> va = config.virtual_array();
-  const UniformLine ula = config.azimuth_ula();
+  const std::vector<VirtualChannel> va = radar.virtual_array();
+  const UniformLine ula = radar.azimuth_ula();
   if (ula.channels.size() < 2) return s;
   // The aperture of the coherence test: the azimuth ULA, plus (all_channels) every other virtual channel
   // whose x lies on the ULA's grid, whatever its height. At elevation ~0 a raised element sees the phase of
@@ -163,8 +163,8 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
   return s;
 }
 
-int tdm_doppler_alias(const RadarConfig& config, int doppler_bin, int hypothesis) {
-  const int N = config.num_tx_in_order(), D = config.waveform.chirp_loops_per_frame;
+int tdm_doppler_alias(const RadarConfig& radar, int doppler_bin, int hypothesis) {
+  const int N = radar.num_tx_in_order(), D = radar.waveform.chirp_loops_per_frame;
   if (hypothesis < 0 || hypothesis >= std::max(N, 1))
     throw Error("TDM alias: hypothesis " + std::to_string(hypothesis) + " is outside 0.." + std::to_string(N - 1));
   // In units of the Doppler span 2 v_max: the bin sits at a in [-1/2, 1/2); pick k = h - N m with
@@ -174,21 +174,21 @@ int tdm_doppler_alias(const RadarConfig& config, int doppler_bin, int hypothesis
   return hypothesis - N * m;
 }
 
-double tdm_velocity_mps(const RadarConfig& config, int doppler_bin, int hypothesis) {
-  return config.velocity_of_bin(doppler_bin) +
-         2.0 * config.max_velocity_mps() * tdm_doppler_alias(config, doppler_bin, hypothesis);
+double tdm_velocity_mps(const RadarConfig& radar, int doppler_bin, int hypothesis) {
+  return radar.velocity_of_bin(doppler_bin) +
+         2.0 * radar.max_velocity_mps() * tdm_doppler_alias(radar, doppler_bin, hypothesis);
 }
 
 void apply_tdm_velocities(std::vector<Detection>& detections, const Array2<std::uint8_t>& hypothesis,
-                          const RadarConfig& config) {
+                          const RadarConfig& radar) {
   for (Detection& d : detections) {
     if (d.range_bin < 0 || d.doppler_bin < 0 || static_cast<std::size_t>(d.range_bin) >= hypothesis.rows() ||
         static_cast<std::size_t>(d.doppler_bin) >= hypothesis.cols())
       throw Error("TDM velocities: detection cell (" + std::to_string(d.range_bin) + ", " +
                   std::to_string(d.doppler_bin) + ") lies outside the hypothesis map");
     const int h = hypothesis(static_cast<std::size_t>(d.range_bin), static_cast<std::size_t>(d.doppler_bin));
-    d.doppler_alias = tdm_doppler_alias(config, d.doppler_bin, h);
-    d.velocity_mps = tdm_velocity_mps(config, d.doppler_bin, h);
+    d.doppler_alias = tdm_doppler_alias(radar, d.doppler_bin, h);
+    d.velocity_mps = tdm_velocity_mps(radar, d.doppler_bin, h);
   }
 }
 

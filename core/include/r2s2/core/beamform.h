@@ -35,32 +35,32 @@ struct BeamformOptions {
 
 // Throws r2s2::Error naming the option when a value is out of range or inconsistent with the radar's ULA
 // (only the options the kind uses are checked against the ULA).
-void validate_beamform_options(const BeamformOptions& options, const RadarConfig& config, BeamformerKind kind);
+void validate_beamform_options(const BeamformOptions& options, const RadarConfig& radar, BeamformerKind kind);
 
 // Number of output azimuth bins of fft_beamform / range_azimuth_map(Fft): max(azimuth_bins, ULA length).
-int fft_azimuth_bins(const RadarConfig& config, const BeamformOptions& options);
+int fft_azimuth_bins(const RadarConfig& radar, const BeamformOptions& options);
 
 // sin(azimuth) of each FFT output bin k of `bins`: (k - bins/2) lambda / (bins d), d the ULA spacing.
 // Values beyond [-1, 1] occur for spacings below lambda/2 and correspond to no direction.
-std::vector<double> fft_sine_axis(const RadarConfig& config, int bins);
+std::vector<double> fft_sine_axis(const RadarConfig& radar, int bins);
 
 // Azimuth (radians, increasing) of the output bins of each kind. FFT (and ESPRIT, whose map is the FFT map):
 // asin of fft_sine_axis; bins with |sin| > 1 are marked NaN. Bartlett, Capon, MUSIC: azimuth_bins points
 // uniformly spaced from -FOV/2 to +FOV/2 inclusive (FOV = antenna.azimuth_fov_deg, capped at 180 deg).
-std::vector<double> azimuth_axis_rad(const RadarConfig& config, BeamformerKind kind, const BeamformOptions& options);
+std::vector<double> azimuth_axis_rad(const RadarConfig& radar, BeamformerKind kind, const BeamformOptions& options);
 
 // The ULA channels of a range-Doppler cube, in increasing x: (ULA element, range, Doppler).
-RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& config);
+RangeDopplerCube extract_ula(const RangeDopplerCube& rd, const RadarConfig& radar);
 
-// FFT beamforming over the config's azimuth ULA (RadarConfig::azimuth_ula()): tapered, zero-padded to
+// FFT beamforming over the radar's azimuth ULA (RadarConfig::azimuth_ula()): tapered, zero-padded to
 // fft_azimuth_bins(), one batched FFT per block of range bins, multithreaded.
 // Input rd: (virtual channels, range, Doppler); output (range, Doppler, azimuth bin), increasing azimuth.
 // Scale: a unit plane wave on every element reads ULA-length at its bin (taper has unit mean).
-RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& options);
+RdaCube fft_beamform(const RangeDopplerCube& rd, const RadarConfig& radar, const BeamformOptions& options);
 // Same, writing into `out` (reshaped only when its shape differs), so a per-frame loop allocates nothing.
 // When `range_azimuth` is given it also receives range_azimuth_power(out), computed block by block while
 // the beams are still in cache (same values, no second pass over the cube).
-void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& config, const BeamformOptions& options,
+void fft_beamform_into(const RangeDopplerCube& rd, const RadarConfig& radar, const BeamformOptions& options,
                        RdaCube& out, RangeAzimuthMap* range_azimuth = nullptr);
 
 // Non-coherent range-azimuth power map: sum over Doppler of |RDA|^2, shape (range, azimuth bins).
@@ -77,11 +77,11 @@ RangeAzimuthMap range_azimuth_power(const RdaCube& rda, int threads = 0);
 //             mean element power summed over Doppler, so empty range bins stay at their noise level
 //             (a detection map, not a power estimate).
 //   Esprit:   the FFT map (ESPRIT yields discrete angles only).
-RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig& config, BeamformerKind kind,
+RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig& radar, BeamformerKind kind,
                                   const BeamformOptions& options);
 
 // Single-snapshot angle estimation at one range-Doppler cell. `cell` holds all virtual channels' values
-// (config order). Returns up to max_targets azimuths in radians, strongest first:
+// (the radar's channel order). Returns up to max_targets azimuths in radians, strongest first:
 //   Fft:      local maxima of the tapered zero-padded ULA spectrum, parabolic interpolation on log power.
 //   Bartlett, Capon: local maxima of the spectrum on a fine grid over the FOV (at least 16 points per
 //             element), refined by golden-section search.
@@ -90,7 +90,7 @@ RangeAzimuthMap range_azimuth_map(const RangeDopplerCube& rd, const RadarConfig&
 //   Esprit:   FB-smoothed TLS ESPRIT; model order from options.sources or MDL (at least 1), ordered by
 //             least-squares fitted power. Directions with |sin| > 1 are dropped.
 // Fewer (or no) angles come back when the spectrum has fewer peaks, e.g. for an all-zero cell.
-std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const RadarConfig& config, BeamformerKind kind,
+std::vector<double> estimate_azimuths(const std::vector<cfloat>& cell, const RadarConfig& radar, BeamformerKind kind,
                                       const BeamformOptions& options, int max_targets = 1);
 
 // Model order of a Hermitian covariance by the minimum description length (Wax-Kailath), from its eigenvalues

@@ -40,10 +40,10 @@ struct DetectionOptions {
 // to the earlier cell in raster order, so a plateau keeps exactly one cell.
 Array2<std::uint8_t> local_peak_mask(const Array2<float>& power, const Array2<std::uint8_t>& detected);
 
-// rd: (virtual channel, range bin, Doppler bin) in the shape `config` gives; throws r2s2::Error on a shape
+// rd: (virtual channel, range bin, Doppler bin) in the shape `radar` gives; throws r2s2::Error on a shape
 // mismatch, bad options, a missing estimator or a non-finite azimuth. Detections come in raster order
 // (range bin, then Doppler bin), then estimator order; a cell whose estimator returns nothing is dropped.
-std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarConfig& config,
+std::vector<Detection> detect_targets(const RangeDopplerCube& rd, const RadarConfig& radar,
                                       const AngleEstimator& estimator, const DetectionOptions& options);
 
 // JSON array of objects {range_bin, doppler_bin, range_m, azimuth_deg, x_m, y_m, velocity_mps, doppler_alias,

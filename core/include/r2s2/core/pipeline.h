@@ -34,9 +34,9 @@ struct ProcessedFrame {
 
 class FrameProcessor {
  public:
-  FrameProcessor(const RadarConfig& config, const ProcessOptions& options);
+  FrameProcessor(const RadarConfig& radar, const ProcessOptions& options);
   ProcessedFrame process(const AdcCube& adc) const;
-  const RadarConfig& config() const { return config_; }
+  const RadarConfig& radar() const { return config_; }
   const ProcessOptions& options() const { return options_; }
 
  private:
@@ -47,6 +47,6 @@ class FrameProcessor {
 
 // Writes rd.npy (complex64, (virtual channels, range, Doppler)), detections.json, rd.png,
 // range_azimuth.png and bev.png into dir (created if needed); every file atomically.
-void write_processed_frame(const std::string& dir, const ProcessedFrame& frame, const RadarConfig& config);
+void write_processed_frame(const std::string& dir, const ProcessedFrame& frame, const RadarConfig& radar);
 
 }  // namespace r2s2

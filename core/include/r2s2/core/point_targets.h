@@ -25,11 +25,11 @@ struct PointTargetCubeOptions {
 };
 
 // Exact beat signal: range migration within and across chirps, TDM firing times, virtual-element phases.
-AdcCube point_target_cube(const RadarConfig& config, const std::vector<PointScatterer>& targets,
+AdcCube point_target_cube(const RadarConfig& radar, const std::vector<PointScatterer>& targets,
                           const PointTargetCubeOptions& options = {});
 
 // A fixed, documented demo scene for `r2s2 process`/`r2s2 demo` when no cube is given: a few targets
 // spread over the radar's range, velocity and azimuth span, at 30-50 dB SNR.
-std::vector<PointScatterer> demo_point_targets(const RadarConfig& config);
+std::vector<PointScatterer> demo_point_targets(const RadarConfig& radar);
 
 }  // namespace r2s2

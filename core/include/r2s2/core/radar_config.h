@@ -106,7 +106,7 @@ struct RadarConfig {
 // JSON I/O. `source` names the file or string in error messages.
 RadarConfig radar_config_from_json(const std::string& json_text, const std::string& source);
 RadarConfig load_radar_config(const std::string& path);
-std::string radar_config_to_json(const RadarConfig& config);
-void save_radar_config(const RadarConfig& config, const std::string& path);  // atomic
+std::string radar_config_to_json(const RadarConfig& radar);
+void save_radar_config(const RadarConfig& radar, const std::string& path);  // atomic
 
 }  // namespace r2s2

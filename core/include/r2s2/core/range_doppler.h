@@ -25,7 +25,7 @@ struct RangeDopplerOptions {
 // gives |rd| = A * samples * chirps. Real sampling keeps the samples/2 positive-frequency bins.
 class RangeDopplerProcessor {
  public:
-  RangeDopplerProcessor(const RadarConfig& config, const RangeDopplerOptions& options = {});
+  RangeDopplerProcessor(const RadarConfig& radar, const RangeDopplerOptions& options = {});
   ~RangeDopplerProcessor();
   RangeDopplerProcessor(const RangeDopplerProcessor&) = delete;
   RangeDopplerProcessor& operator=(const RangeDopplerProcessor&) = delete;
@@ -35,7 +35,7 @@ class RangeDopplerProcessor {
   RangeDopplerCube process(const AdcCube& adc, TdmDisambiguationSummary* tdm = nullptr) const;
   void process_into(const AdcCube& adc, RangeDopplerCube& out, TdmDisambiguationSummary* tdm = nullptr) const;
 
-  const RadarConfig& config() const;
+  const RadarConfig& radar() const;
   const RangeDopplerOptions& options() const;
   int range_bins() const;
   int doppler_bins() const;
@@ -47,6 +47,6 @@ class RangeDopplerProcessor {
 
 // Reorders a TDM chirp stream, laid out (chirp in firing order = loop * tx_count + slot, rx, sample),
 // into an AdcCube with virtual channel = slot * rx_count + rx.
-AdcCube assemble_tdm(const Array3<cfloat>& chirps_rx_samples, const RadarConfig& config);
+AdcCube assemble_tdm(const Array3<cfloat>& chirps_rx_samples, const RadarConfig& radar);
 
 }  // namespace r2s2

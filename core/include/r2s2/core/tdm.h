@@ -44,7 +44,7 @@ struct TdmDisambiguationSummary {
 
 // Disambiguates a TDM-compensated cube (RangeDopplerProcessor output, compensate_tdm on) in place. Throws
 // r2s2::Error on a shape mismatch or bad options. Deterministic; the thread count does not change the result.
-TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& config,
+TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& radar,
                                           const TdmDisambiguationOptions& options = {});
 
 // Per-channel noise power of a range-Doppler cube: the median of |x|^2 over every channel and cell divided by
@@ -53,13 +53,13 @@ double median_noise_power(const RangeDopplerCube& rd);
 
 // The alias k (Doppler spans of 2 v_max added to the bin's velocity) that hypothesis h stands for at
 // fftshifted Doppler bin `doppler_bin`: k = h mod N_tx, chosen so the velocity lies in [-N_tx v_max, N_tx v_max).
-int tdm_doppler_alias(const RadarConfig& config, int doppler_bin, int hypothesis);
+int tdm_doppler_alias(const RadarConfig& radar, int doppler_bin, int hypothesis);
 // velocity_of_bin(doppler_bin) + 2 v_max tdm_doppler_alias(...), m/s, positive receding.
-double tdm_velocity_mps(const RadarConfig& config, int doppler_bin, int hypothesis);
+double tdm_velocity_mps(const RadarConfig& radar, int doppler_bin, int hypothesis);
 
 // Rewrites each detection's velocity_mps and doppler_alias from the hypothesis of its cell.
 void apply_tdm_velocities(std::vector<Detection>& detections, const Array2<std::uint8_t>& hypothesis,
-                          const RadarConfig& config);
+                          const RadarConfig& radar);
 
 // How many signal cells carry a nonzero hypothesis: for 2 Tx an odd alias, for N_tx Tx an alias that is not a
 // multiple of N_tx (the ones that break the array). Counts add over frames.
