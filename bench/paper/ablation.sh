@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Recipe ablation on bench/paper's small dataset (docs/training.md, "Recipe and ablation"): one change at a
 # time from a recipe, super-resolution 4 -> 16, each run evaluated on the held-out validation scenes with 95 %
-# bootstrap intervals over scenes. Prints a Markdown table and, with DOCS=1 (default), writes it into
+# bootstrap intervals over scenes, and each run's two-target resolution (`r2s2 resolution`, 100 trials, 30 dB,
+# both conditions, the dataset's device errors). Prints a Markdown table and, with DOCS=1 (default), writes it into
 # docs/training.md between its bench/paper/ablation markers.
 #
 # Usage: bash bench/paper/ablation.sh [BUILD_DIR] [OUT_DIR]
@@ -31,7 +32,9 @@ rd_only|L_rd only (every beamformer term 0)|c["loss"]["bf_rec"] = c["loss"]["bf_
 not_equivariant|model.equivariant false (the network outputs y directly)|c["model"]["equivariant"] = False
 uniform_crops|crops placed uniformly (crop_signal_fraction 0)|c["data"]["crop_signal_fraction"] = 0.0
 whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"] = c["data"]["crop_doppler_bins"] = 0; c["data"]["crops_per_frame"] = 1
-no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0'
+no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0
+curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
+curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}'
 
 while IFS='|' read -r name what edit; do
   run="$OUT/$name"
@@ -53,6 +56,10 @@ PY
         --threads "$THREADS" --no-baselines > "$run/eval.log"
     touch "$run/done"
   fi
+  if [ ! -f "$run/res/resolution.json" ]; then
+    "$R2S2" resolution --model "$run/run/best.pt" --data "$DATA" --out "$run/res" --snr-db 30 --trials 100 \
+        --threads "$THREADS" > "$run/res.log"
+  fi
 done <<< "$VARIANTS"
 
 python3 - "$OUT" "$RECIPE" "$TASK" "$VARIANTS" > "$OUT/ablation.md" <<'PY'
@@ -67,8 +74,19 @@ def cell(m, k, fmt):
     return fmt % v + ("" if None in ci else " [%s, %s]" % (fmt % ci[0], fmt % ci[1]))
 rows = [l.split("|") for l in variants.splitlines()]
 ref = json.load(open(os.path.join(out, "recipe", "eval", "metrics.json")))["methods"]["model"]
-print("| variant | change from `%s` | %s | train time (s) | BF L1 vs recipe |" % (recipe, " | ".join(h for _, h, _ in keys)))
-print("|---" * (len(keys) + 4) + "|")
+def resolution(name):
+    conds = json.load(open(os.path.join(out, name, "res", "resolution.json")))["conditions"]
+    def deg(c):
+        v = conds[c]["methods"]["model"]["min_separation_deg"]
+        return "not resolved" if v is None else "%.1f" % v
+    return deg("ideal"), deg("training_like")
+def method_degrees(method):
+    conds = json.load(open(os.path.join(out, "recipe", "res", "resolution.json")))["conditions"]
+    vals = [conds[c]["methods"][method]["min_separation_deg"] for c in ("ideal", "training_like")]
+    return " and ".join("not resolved" if v is None else "%.1f deg" % v for v in vals)
+print("| variant | change from `%s` | %s | resolution ideal (deg) | resolution training-like (deg) | train time (s) | BF L1 vs recipe |"
+      % (recipe, " | ".join(h for _, h, _ in keys)))
+print("|---" * (len(keys) + 6) + "|")
 for name, what, _ in rows:
     m = json.load(open(os.path.join(out, name, "eval", "metrics.json")))["methods"]["model"]
     secs = sum(json.loads(l).get("seconds", 0) for l in open(os.path.join(out, name, "run", "metrics.jsonl"))
@@ -79,12 +97,16 @@ for name, what, _ in rows:
     else:
         cmp = ("worse" if m["bf_l1"] > ref["bf_l1"] else "better") + \
               (" (intervals overlap)" if a[0] <= b[1] and b[0] <= a[1] else " (intervals apart)")
-    print("| %s | %s | %s | %.0f | %s |" % (name, what.replace("RECIPE", recipe), " | ".join(cell(m, k, f) for k, _, f in keys), secs, cmp))
+    print("| %s | %s | %s | %s | %s | %.0f | %s |" % (name, what.replace("RECIPE", recipe), " | ".join(cell(m, k, f) for k, _, f in keys),
+                                             *resolution(name), secs, cmp))
 print()
 print("Task `%s`, bench/paper's small dataset (data seed 1), %d validation frames in %s scenes; [lo, hi]: 95 %% "
       "bootstrap interval over scenes. The scene-to-scene spread is shared by every variant, so overlapping intervals "
-      "do not rule out a consistent difference." % (task, json.load(open(os.path.join(out, "recipe", "eval", "metrics.json")))["frames"],
-                                                  json.load(open(os.path.join(out, "recipe", "eval", "metrics.json"))).get("groups", "?")))
+      "do not rule out a consistent difference. Resolution: the smallest separation of two reflectors that the "
+      "model-completed array resolves in 90 %% of 100 trials at 30 dB (docs/core.md); on the same trials the input "
+      "FFT needs %s, the full 16-channel FFT %s (ideal, training-like)." % (task, json.load(open(os.path.join(out, "recipe", "eval", "metrics.json")))["frames"],
+                                                  json.load(open(os.path.join(out, "recipe", "eval", "metrics.json"))).get("groups", "?"),
+                                                  method_degrees("input_fft"), method_degrees("full_fft")))
 PY
 cat "$OUT/ablation.md"
 if [ "${DOCS:-1}" = 1 ]; then
