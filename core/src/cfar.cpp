@@ -291,15 +291,24 @@ Array2<float> range_doppler_power(const RangeDopplerCube& rd, int threads) {
   return out;
 }
 
-CfarResult cfar_2d(const Array2<float>& power, const CfarOptions& o) {
-  validate_options(o);
-  const int R = static_cast<int>(power.rows()), D = static_cast<int>(power.cols());
-  if (R == 0 || D == 0) throw Error("CFAR: the power map is empty");
-  const int wr = o.guard_range + o.train_range, wd = o.guard_doppler + o.train_doppler;
-  const int outer_width = 2 * wd + 1, guard_width = 2 * o.guard_doppler + 1;
-  if (outer_width > D)
-    throw Error("CFAR: the Doppler window (2 * (guard_doppler + train_doppler) + 1 = " + std::to_string(outer_width) +
-                " cells) is wider than the map's " + std::to_string(D) + " Doppler bins");
+namespace {
+
+// The window geometry of a CFAR run (cells around the cell under test, per axis).
+struct CfarWindow {
+  int R = 0, D = 0;                      // map size
+  int wr = 0, wd = 0;                    // half-extent of the outer window (guard + training), range and Doppler
+  int outer_width = 0, guard_width = 0;  // Doppler widths of the outer and guard windows
+};
+
+CfarWindow cfar_window(const Array2<float>& power, const CfarOptions& o) {
+  CfarWindow w;
+  w.R = static_cast<int>(power.rows()), w.D = static_cast<int>(power.cols());
+  if (w.R == 0 || w.D == 0) throw Error("CFAR: the power map is empty");
+  w.wr = o.guard_range + o.train_range, w.wd = o.guard_doppler + o.train_doppler;
+  w.outer_width = 2 * w.wd + 1, w.guard_width = 2 * o.guard_doppler + 1;
+  if (w.outer_width > w.D)
+    throw Error("CFAR: the Doppler window (2 * (guard_doppler + train_doppler) + 1 = " + std::to_string(w.outer_width) +
+                " cells) is wider than the map's " + std::to_string(w.D) + " Doppler bins");
   for (std::size_t r = 0; r < power.rows(); ++r) {
     const float* row = power.row(r);
     for (std::size_t d = 0; d < power.cols(); ++d)
@@ -307,20 +316,30 @@ CfarResult cfar_2d(const Array2<float>& power, const CfarOptions& o) {
         throw Error("CFAR: power map value " + std::to_string(row[d]) + " at " + cell_text(r, d) +
                     " is not finite and non-negative");
   }
+  return w;
+}
 
-  // Training-cell count, rank and factors per range bin (they vary only near the range edges). The distinct
-  // counts are solved in parallel: OS factors for L > 1 take milliseconds each on first use.
-  std::vector<int> n_train(R), rank(R);
+// Per range bin: training-cell count, OS rank, threshold factor and OS noise scale (they vary only near the
+// range edges).
+struct CfarDesign {
+  std::vector<int> n_train, rank;
+  std::vector<double> alpha, os_scale;
+};
+
+// The distinct counts are solved in parallel: OS factors for L > 1 take milliseconds each on first use.
+CfarDesign cfar_design(const CfarWindow& w, const CfarOptions& o) {
+  CfarDesign g;
+  g.n_train.resize(w.R), g.rank.resize(w.R);
   std::vector<int> distinct;
-  for (int r = 0; r < R; ++r) {
-    const int outer_rows = std::min(R - 1, r + wr) - std::max(0, r - wr) + 1;
-    const int guard_rows = std::min(R - 1, r + o.guard_range) - std::max(0, r - o.guard_range) + 1;
-    n_train[r] = outer_rows * outer_width - guard_rows * guard_width;
-    if (n_train[r] <= 0)
-      throw Error("CFAR: range bin " + std::to_string(r) + " has no training cells (map has " + std::to_string(R) +
+  for (int r = 0; r < w.R; ++r) {
+    const int outer_rows = std::min(w.R - 1, r + w.wr) - std::max(0, r - w.wr) + 1;
+    const int guard_rows = std::min(w.R - 1, r + o.guard_range) - std::max(0, r - o.guard_range) + 1;
+    g.n_train[r] = outer_rows * w.outer_width - guard_rows * w.guard_width;
+    if (g.n_train[r] <= 0)
+      throw Error("CFAR: range bin " + std::to_string(r) + " has no training cells (map has " + std::to_string(w.R) +
                   " range bins; raise train_doppler or train_range)");
-    rank[r] = o.kind == CfarKind::OrderedStatistic ? cfar_os_rank(n_train[r], o.os_rank_fraction) : 0;
-    if (std::find(distinct.begin(), distinct.end(), n_train[r]) == distinct.end()) distinct.push_back(n_train[r]);
+    g.rank[r] = o.kind == CfarKind::OrderedStatistic ? cfar_os_rank(g.n_train[r], o.os_rank_fraction) : 0;
+    if (std::find(distinct.begin(), distinct.end(), g.n_train[r]) == distinct.end()) distinct.push_back(g.n_train[r]);
   }
   std::vector<double> distinct_alpha(distinct.size()), distinct_scale(distinct.size(), 1.0);
   parallel_for(distinct.size(), o.threads, [&](std::size_t i0, std::size_t i1) {
@@ -331,103 +350,119 @@ CfarResult cfar_2d(const Array2<float>& power, const CfarOptions& o) {
       if (o.kind == CfarKind::OrderedStatistic) distinct_scale[i] = cfar_os_noise_scale(N, k, o.looks);
     }
   });
-  std::vector<double> alpha(R), os_scale(R);
-  for (int r = 0; r < R; ++r) {
-    const std::size_t i = static_cast<std::size_t>(std::find(distinct.begin(), distinct.end(), n_train[r]) - distinct.begin());
-    alpha[r] = distinct_alpha[i];
-    os_scale[r] = distinct_scale[i];
+  g.alpha.resize(w.R), g.os_scale.resize(w.R);
+  for (int r = 0; r < w.R; ++r) {
+    const std::size_t i = static_cast<std::size_t>(std::find(distinct.begin(), distinct.end(), g.n_train[r]) - distinct.begin());
+    g.alpha[r] = distinct_alpha[i];
+    g.os_scale[r] = distinct_scale[i];
   }
+  return g;
+}
 
+// Cell averaging by a summed-area table: circular Doppler box sums per row, then prefix sums down the range
+// axis, in double (a window sum is a difference of two column prefixes: rounding stays ~1e-16 of the
+// column's total power, far below the noise for any float map). The work is a few operations per cell, so
+// maps below kCaCellsPerThread cells per thread do not start threads.
+void cell_averaging_thresholds(const Array2<float>& power, const CfarOptions& o, const CfarWindow& w,
+                               const CfarDesign& g, CfarResult& res) {
+  const int R = w.R, D = w.D, wr = w.wr, wd = w.wd;
+  const std::size_t Ds = power.cols();
+  const std::size_t useful = std::max<std::size_t>(1, power.size() / kCaCellsPerThread);
+  const int ca_threads = static_cast<int>(std::min<std::size_t>(
+      useful, static_cast<std::size_t>(o.threads > 0 ? o.threads : default_thread_count())));
+  Array2<double> prefix_outer(power.rows() + 1, Ds, 0.0), prefix_guard(power.rows() + 1, Ds, 0.0);
+  parallel_for(power.rows(), ca_threads, [&](std::size_t r0, std::size_t r1) {
+    std::vector<double> ext(Ds + 2 * static_cast<std::size_t>(wd) + 1);
+    for (std::size_t r = r0; r < r1; ++r) {
+      const float* row = power.row(r);
+      ext[0] = 0.0;
+      for (int e = 0; e < D + 2 * wd; ++e) ext[e + 1] = ext[e] + row[((e - wd) % D + D) % D];
+      double* out_o = prefix_outer.row(r + 1);
+      double* out_g = prefix_guard.row(r + 1);
+      for (int d = 0; d < D; ++d) {
+        out_o[d] = ext[d + 2 * wd + 1] - ext[d];
+        out_g[d] = ext[d + wd + o.guard_doppler + 1] - ext[d + wd - o.guard_doppler];
+      }
+    }
+  });
+  for (std::size_t r = 1; r <= power.rows(); ++r) {
+    const double* prev_o = prefix_outer.row(r - 1);
+    const double* prev_g = prefix_guard.row(r - 1);
+    double* cur_o = prefix_outer.row(r);
+    double* cur_g = prefix_guard.row(r);
+    for (std::size_t d = 0; d < Ds; ++d) cur_o[d] += prev_o[d], cur_g[d] += prev_g[d];
+  }
+  parallel_for(power.rows(), ca_threads, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t r = r0; r < r1; ++r) {
+      const int ri = static_cast<int>(r);
+      const std::size_t o0 = static_cast<std::size_t>(std::max(0, ri - wr));
+      const std::size_t o1 = static_cast<std::size_t>(std::min(R - 1, ri + wr)) + 1;
+      const std::size_t g0 = static_cast<std::size_t>(std::max(0, ri - o.guard_range));
+      const std::size_t g1 = static_cast<std::size_t>(std::min(R - 1, ri + o.guard_range)) + 1;
+      const double inv_n = 1.0 / g.n_train[r];
+      for (std::size_t d = 0; d < Ds; ++d) {
+        const double outer = prefix_outer(o1, d) - prefix_outer(o0, d);
+        const double guard = prefix_guard(g1, d) - prefix_guard(g0, d);
+        const double mean = std::max(0.0, (outer - guard) * inv_n);  // rounding can dip below zero
+        res.noise(r, d) = static_cast<float>(mean);
+        res.threshold(r, d) = static_cast<float>(g.alpha[r] * mean);
+      }
+    }
+  });
+}
+
+// Ordered statistic: copy the training cells of each CUT into a reused buffer (contiguous runs of a
+// Doppler-padded copy of the map, so the wrap costs nothing) and partially sort it.
+void ordered_statistic_thresholds(const Array2<float>& power, const CfarOptions& o, const CfarWindow& w,
+                                  const CfarDesign& g, CfarResult& res) {
+  const int R = w.R, wr = w.wr;
+  const std::size_t Ds = power.cols();
+  const std::size_t pad = static_cast<std::size_t>(w.wd), W = Ds + 2 * pad;
+  Array2<float> padded(power.rows(), W);
+  for (std::size_t r = 0; r < power.rows(); ++r)
+    for (std::size_t e = 0; e < W; ++e) padded(r, e) = power(r, (e + Ds - pad) % Ds);  // pad < Ds: the window fits the map
+  const std::size_t side = static_cast<std::size_t>(o.train_doppler);
+  const std::size_t full = static_cast<std::size_t>(w.outer_width);
+  const std::size_t skip = static_cast<std::size_t>(w.guard_width);
+  parallel_for(power.rows(), o.threads, [&](std::size_t r0, std::size_t r1) {
+    std::vector<float> buffer(static_cast<std::size_t>(*std::max_element(g.n_train.begin(), g.n_train.end())));
+    for (std::size_t r = r0; r < r1; ++r) {
+      const int ri = static_cast<int>(r);
+      const int first = std::max(0, ri - wr), last = std::min(R - 1, ri + wr);
+      const auto kth = buffer.begin() + (g.rank[r] - 1);
+      const auto end = buffer.begin() + g.n_train[r];
+      for (std::size_t d = 0; d < Ds; ++d) {
+        float* out = buffer.data();
+        for (int tr = first; tr <= last; ++tr) {
+          const float* window = padded.row(static_cast<std::size_t>(tr)) + d;  // padded column d = offset -wd
+          if (std::abs(tr - ri) > o.guard_range) {
+            out = std::copy(window, window + full, out);
+          } else {
+            out = std::copy(window, window + side, out);
+            out = std::copy(window + side + skip, window + full, out);
+          }
+        }
+        std::nth_element(buffer.begin(), kth, end);
+        const double stat = *kth;
+        res.noise(r, d) = static_cast<float>(stat / g.os_scale[r]);
+        res.threshold(r, d) = static_cast<float>(g.alpha[r] * stat);
+      }
+    }
+  });
+}
+
+}  // namespace
+
+CfarResult cfar_2d(const Array2<float>& power, const CfarOptions& o) {
+  validate_options(o);
+  const CfarWindow w = cfar_window(power, o);
+  const CfarDesign g = cfar_design(w, o);
   CfarResult res;
   res.detected = Array2<std::uint8_t>(power.rows(), power.cols(), 0);
   res.threshold = Array2<float>(power.rows(), power.cols(), 0.0f);
   res.noise = Array2<float>(power.rows(), power.cols(), 0.0f);
-  const std::size_t Ds = power.cols();
-
-  if (o.kind == CfarKind::CellAveraging) {
-    // Summed-area table: circular Doppler box sums per row, then prefix sums down the range axis, in double
-    // (a window sum is a difference of two column prefixes: rounding stays ~1e-16 of the column's total power,
-    // far below the noise for any float map). The work is a few operations per cell, so maps below
-    // kCaCellsPerThread cells per thread do not start threads.
-    const std::size_t useful = std::max<std::size_t>(1, power.size() / kCaCellsPerThread);
-    const int ca_threads = static_cast<int>(std::min<std::size_t>(
-        useful, static_cast<std::size_t>(o.threads > 0 ? o.threads : default_thread_count())));
-    Array2<double> prefix_outer(power.rows() + 1, Ds, 0.0), prefix_guard(power.rows() + 1, Ds, 0.0);
-    parallel_for(power.rows(), ca_threads, [&](std::size_t r0, std::size_t r1) {
-      std::vector<double> ext(Ds + 2 * static_cast<std::size_t>(wd) + 1);
-      for (std::size_t r = r0; r < r1; ++r) {
-        const float* row = power.row(r);
-        ext[0] = 0.0;
-        for (int e = 0; e < D + 2 * wd; ++e) ext[e + 1] = ext[e] + row[((e - wd) % D + D) % D];
-        double* out_o = prefix_outer.row(r + 1);
-        double* out_g = prefix_guard.row(r + 1);
-        for (int d = 0; d < D; ++d) {
-          out_o[d] = ext[d + 2 * wd + 1] - ext[d];
-          out_g[d] = ext[d + wd + o.guard_doppler + 1] - ext[d + wd - o.guard_doppler];
-        }
-      }
-    });
-    for (std::size_t r = 1; r <= power.rows(); ++r) {
-      const double* prev_o = prefix_outer.row(r - 1);
-      const double* prev_g = prefix_guard.row(r - 1);
-      double* cur_o = prefix_outer.row(r);
-      double* cur_g = prefix_guard.row(r);
-      for (std::size_t d = 0; d < Ds; ++d) cur_o[d] += prev_o[d], cur_g[d] += prev_g[d];
-    }
-    parallel_for(power.rows(), ca_threads, [&](std::size_t r0, std::size_t r1) {
-      for (std::size_t r = r0; r < r1; ++r) {
-        const int ri = static_cast<int>(r);
-        const std::size_t o0 = static_cast<std::size_t>(std::max(0, ri - wr));
-        const std::size_t o1 = static_cast<std::size_t>(std::min(R - 1, ri + wr)) + 1;
-        const std::size_t g0 = static_cast<std::size_t>(std::max(0, ri - o.guard_range));
-        const std::size_t g1 = static_cast<std::size_t>(std::min(R - 1, ri + o.guard_range)) + 1;
-        const double inv_n = 1.0 / n_train[r];
-        for (std::size_t d = 0; d < Ds; ++d) {
-          const double outer = prefix_outer(o1, d) - prefix_outer(o0, d);
-          const double guard = prefix_guard(g1, d) - prefix_guard(g0, d);
-          const double mean = std::max(0.0, (outer - guard) * inv_n);  // rounding can dip below zero
-          res.noise(r, d) = static_cast<float>(mean);
-          res.threshold(r, d) = static_cast<float>(alpha[r] * mean);
-        }
-      }
-    });
-  } else {
-    // Ordered statistic: copy the training cells of each CUT into a reused buffer (contiguous runs of a
-    // Doppler-padded copy of the map, so the wrap costs nothing) and partially sort it.
-    const std::size_t pad = static_cast<std::size_t>(wd), W = Ds + 2 * pad;
-    Array2<float> padded(power.rows(), W);
-    for (std::size_t r = 0; r < power.rows(); ++r)
-      for (std::size_t e = 0; e < W; ++e) padded(r, e) = power(r, (e + Ds - pad) % Ds);  // pad < Ds: the window fits the map
-    const std::size_t side = static_cast<std::size_t>(o.train_doppler);
-    const std::size_t full = static_cast<std::size_t>(outer_width);
-    const std::size_t skip = static_cast<std::size_t>(guard_width);
-    parallel_for(power.rows(), o.threads, [&](std::size_t r0, std::size_t r1) {
-      std::vector<float> buffer(static_cast<std::size_t>(*std::max_element(n_train.begin(), n_train.end())));
-      for (std::size_t r = r0; r < r1; ++r) {
-        const int ri = static_cast<int>(r);
-        const int first = std::max(0, ri - wr), last = std::min(R - 1, ri + wr);
-        const auto kth = buffer.begin() + (rank[r] - 1);
-        const auto end = buffer.begin() + n_train[r];
-        for (std::size_t d = 0; d < Ds; ++d) {
-          float* out = buffer.data();
-          for (int tr = first; tr <= last; ++tr) {
-            const float* window = padded.row(static_cast<std::size_t>(tr)) + d;  // padded column d = offset -wd
-            if (std::abs(tr - ri) > o.guard_range) {
-              out = std::copy(window, window + full, out);
-            } else {
-              out = std::copy(window, window + side, out);
-              out = std::copy(window + side + skip, window + full, out);
-            }
-          }
-          std::nth_element(buffer.begin(), kth, end);
-          const double stat = *kth;
-          res.noise(r, d) = static_cast<float>(stat / os_scale[r]);
-          res.threshold(r, d) = static_cast<float>(alpha[r] * stat);
-        }
-      }
-    });
-  }
-
+  if (o.kind == CfarKind::CellAveraging) cell_averaging_thresholds(power, o, w, g, res);
+  else ordered_statistic_thresholds(power, o, w, g, res);
   for (std::size_t i = 0; i < power.size(); ++i) {
     const bool hit = power.data()[i] > res.threshold.data()[i];
     res.detected.data()[i] = hit ? 1 : 0;

@@ -33,6 +33,129 @@ double median_noise_power(const RangeDopplerCube& rd) {
   return static_cast<double>(p[mid]) / kLn2;
 }
 
+namespace {
+
+// An element of the coherence test's aperture.
+struct ApertureElement {
+  int channel = 0, index = 0, slot = 0;  // virtual channel, grid position (ULA spacings from the first), TDM slot
+};
+
+struct Aperture {
+  std::vector<ApertureElement> elements;
+  int span = 0;                 // grid positions covered (FFT length lower bound)
+  std::vector<char> testable;   // per hypothesis: distinguishable from every lower one
+};
+
+// The aperture of the coherence test: the azimuth ULA, plus (all_channels) every other virtual channel whose
+// x lies on the ULA's grid, whatever its height. At elevation ~0 a raised element sees the phase of the ULA
+// element below it, so co-located pairs from different slots check the hypothesis directly.
+Aperture coherence_aperture(const std::vector<VirtualChannel>& va, const UniformLine& ula, bool all_channels, int N) {
+  Aperture a;
+  const double x0 = va[static_cast<std::size_t>(ula.channels.front())].position_m[0];
+  auto on_grid = [&](std::size_t c, int& index) {
+    if (ula.spacing_m <= 0) return false;
+    const double q = (va[c].position_m[0] - x0) / ula.spacing_m;
+    index = static_cast<int>(std::lround(q));
+    constexpr double kGridTolerance = 1e-3;  // of a spacing: positions in the JSON carry ~1e-9 m rounding
+    return index >= 0 && std::abs(q - index) < kGridTolerance;
+  };
+  for (std::size_t n = 0; n < ula.channels.size(); ++n) {
+    const std::size_t c = static_cast<std::size_t>(ula.channels[n]);
+    a.elements.push_back({static_cast<int>(c), static_cast<int>(n), va[c].tdm_slot});
+  }
+  if (all_channels)
+    for (std::size_t c = 0; c < va.size(); ++c) {
+      int index = 0;
+      if (std::find(ula.channels.begin(), ula.channels.end(), static_cast<int>(c)) == ula.channels.end() && on_grid(c, index))
+        a.elements.push_back({static_cast<int>(c), index, va[c].tdm_slot});
+    }
+  for (const ApertureElement& e : a.elements) a.span = std::max(a.span, e.index + 1);
+  // Hypotheses whose aperture phases differ from a lower one's by a constant only cannot be told apart: skip them.
+  const auto& ap = a.elements;
+  a.testable.assign(static_cast<std::size_t>(N), 1);
+  for (int h = 1; h < N; ++h)
+    for (int g = 0; g < h && a.testable[static_cast<std::size_t>(h)]; ++g) {
+      bool same = true;
+      const int ref = ((h - g) * ap[0].slot) % N;
+      for (std::size_t n = 1; n < ap.size() && same; ++n) same = ((h - g) * ap[n].slot) % N == ref;
+      if (same) a.testable[static_cast<std::size_t>(h)] = 0;
+    }
+  return a;
+}
+
+// What one pass over range bins [r0, r1) shares (read-only) and accumulates per range bin.
+struct RowPass {
+  const Aperture& aperture;
+  const std::vector<VirtualChannel>& va;
+  const std::vector<std::vector<cfloat>>& rot;  // rot[h][slot] = exp(-j 2 pi h slot / N)
+  const TdmDisambiguationOptions& options;
+  int N = 0, P = 0;                              // Tx count, FFT length
+  double gate = 0;                               // cell power gate
+  std::vector<std::size_t>& decided;
+  std::vector<std::size_t>& nonzero;
+};
+
+// Tests every hypothesis on the cells above the gate of range bins [r0, r1) with batched FFT beams, and removes
+// the winning alias phase from coherent cells.
+void disambiguate_rows(RangeDopplerCube& rd, TdmDisambiguationSummary& s, const RowPass& p, std::size_t r0, std::size_t r1) {
+  const std::size_t C = rd.dim(0), D = rd.dim(2);
+  const int P = p.P;
+  const auto& ap = p.aperture.elements;
+  std::vector<cfloat, AlignedAllocator<cfloat>> buf(static_cast<std::size_t>(kBatch) * P);
+  std::vector<int> cells;
+  std::vector<float> best(kBatch);
+  std::vector<int> best_h(kBatch);
+  FftLayout lay;
+  lay.n = P;
+  lay.howmany = kBatch;
+  lay.in_dist = lay.out_dist = P;
+  for (std::size_t r = r0; r < r1; ++r) {
+    cells.clear();
+    for (std::size_t d = 0; d < D; ++d) {
+      double pw = 0;
+      for (std::size_t c = 0; c < C; ++c) pw += std::norm(rd(c, r, d));
+      if (pw / static_cast<double>(C) > p.gate) cells.push_back(static_cast<int>(d));
+    }
+    for (std::size_t b0 = 0; b0 < cells.size(); b0 += kBatch) {
+      const std::size_t nb = std::min<std::size_t>(kBatch, cells.size() - b0);
+      std::fill(best.begin(), best.end(), -1.0f);
+      std::fill(best_h.begin(), best_h.end(), 0);
+      for (int h = 0; h < p.N; ++h) {
+        if (!p.aperture.testable[static_cast<std::size_t>(h)]) continue;
+        std::fill(buf.begin(), buf.end(), cfloat(0, 0));
+        for (std::size_t i = 0; i < nb; ++i)
+          for (const ApertureElement& e : ap)
+            buf[i * P + static_cast<std::size_t>(e.index)] +=
+                rd(static_cast<std::size_t>(e.channel), r, static_cast<std::size_t>(cells[b0 + i])) *
+                p.rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(e.slot)];
+        fft_c2c(buf.data(), buf.data(), lay);
+        for (std::size_t i = 0; i < nb; ++i) {
+          float peak = 0;
+          for (int k = 0; k < P; ++k) peak = std::max(peak, std::norm(buf[i * P + static_cast<std::size_t>(k)]));
+          if (peak > best[i]) best[i] = peak, best_h[i] = h;  // strict: ties keep the lower hypothesis
+        }
+      }
+      for (std::size_t i = 0; i < nb; ++i) {
+        const std::size_t d = static_cast<std::size_t>(cells[b0 + i]);
+        // Coherence in [0, 1]: the best beam's share of the aperture energy (Cauchy-Schwarz bound).
+        double energy = 0;
+        for (const ApertureElement& e : ap) energy += std::norm(rd(static_cast<std::size_t>(e.channel), r, d));
+        const bool coherent = best[i] >= p.options.min_coherence * static_cast<double>(ap.size()) * energy;
+        const int h = coherent ? best_h[i] : 0;
+        s.hypothesis(r, d) = static_cast<std::uint8_t>(h);
+        if (!coherent) continue;
+        ++p.decided[r];
+        if (h == 0) continue;
+        ++p.nonzero[r];
+        for (std::size_t c = 0; c < C; ++c)
+          rd(c, r, d) *= p.rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(p.va[c].tdm_slot)];
+      }
+    }
+  }
+}
+
+}  // namespace
+
 TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfig& radar,
                                           const TdmDisambiguationOptions& options) {
   const int N = radar.num_tx_in_order();
@@ -52,110 +175,23 @@ TdmDisambiguationSummary disambiguate_tdm(RangeDopplerCube& rd, const RadarConfi
   const std::vector<VirtualChannel> va = radar.virtual_array();
   const UniformLine ula = radar.azimuth_ula();
   if (ula.channels.size() < 2) return s;
-  // The aperture of the coherence test: the azimuth ULA, plus (all_channels) every other virtual channel
-  // whose x lies on the ULA's grid, whatever its height. At elevation ~0 a raised element sees the phase of
-  // the ULA element below it, so co-located pairs from different slots check the hypothesis directly.
-  struct Element {
-    int channel = 0, index = 0, slot = 0;  // virtual channel, grid position (ULA spacings from the first), TDM slot
-  };
-  std::vector<Element> ap;
-  const double x0 = va[static_cast<std::size_t>(ula.channels.front())].position_m[0];
-  auto on_grid = [&](std::size_t c, int& index) {
-    if (ula.spacing_m <= 0) return false;
-    const double q = (va[c].position_m[0] - x0) / ula.spacing_m;
-    index = static_cast<int>(std::lround(q));
-    constexpr double kGridTolerance = 1e-3;  // of a spacing: positions in the JSON carry ~1e-9 m rounding
-    return index >= 0 && std::abs(q - index) < kGridTolerance;
-  };
-  for (std::size_t n = 0; n < ula.channels.size(); ++n) {
-    const std::size_t c = static_cast<std::size_t>(ula.channels[n]);
-    ap.push_back({static_cast<int>(c), static_cast<int>(n), va[c].tdm_slot});
-  }
-  if (options.all_channels)
-    for (std::size_t c = 0; c < va.size(); ++c) {
-      int index = 0;
-      if (std::find(ula.channels.begin(), ula.channels.end(), static_cast<int>(c)) == ula.channels.end() && on_grid(c, index))
-        ap.push_back({static_cast<int>(c), index, va[c].tdm_slot});
-    }
-  int span = 0;
-  for (const Element& e : ap) span = std::max(span, e.index + 1);
-  // Hypotheses whose aperture phases differ from a lower one's by a constant only cannot be told apart: skip them.
-  std::vector<char> testable(static_cast<std::size_t>(N), 1);
-  for (int h = 1; h < N; ++h)
-    for (int g = 0; g < h && testable[static_cast<std::size_t>(h)]; ++g) {
-      bool same = true;
-      const int ref = ((h - g) * ap[0].slot) % N;
-      for (std::size_t n = 1; n < ap.size() && same; ++n) same = ((h - g) * ap[n].slot) % N == ref;
-      if (same) testable[static_cast<std::size_t>(h)] = 0;
-    }
-  if (std::count(testable.begin() + 1, testable.end(), 1) == 0) return s;
+  const Aperture aperture = coherence_aperture(va, ula, options.all_channels, N);
+  if (std::count(aperture.testable.begin() + 1, aperture.testable.end(), 1) == 0) return s;
   s.applied = true;
 
   const std::size_t R = rd.dim(1), D = rd.dim(2);
   s.hypothesis = Array2<std::uint8_t>(R, D, 0);
   s.noise_power = median_noise_power(rd);
-  const double gate = s.noise_power * std::pow(10.0, options.gate_db / 10.0);
   // rot[h][slot] = exp(-j 2 pi h slot / N): removes hypothesis h.
   std::vector<std::vector<cfloat>> rot(static_cast<std::size_t>(N), std::vector<cfloat>(static_cast<std::size_t>(N)));
   for (int h = 0; h < N; ++h)
     for (int sl = 0; sl < N; ++sl)
       rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(sl)] =
           std::polar(1.0f, static_cast<float>(-2.0 * kPi * ((h * sl) % N) / N));
-  const int P = std::max(options.fft_bins, span);
-
   std::vector<std::size_t> decided(R, 0), nonzero(R, 0);
-  parallel_for(R, options.threads, [&](std::size_t r0, std::size_t r1) {
-    std::vector<cfloat, AlignedAllocator<cfloat>> buf(static_cast<std::size_t>(kBatch) * P);
-    std::vector<int> cells;
-    std::vector<float> best(kBatch);
-    std::vector<int> best_h(kBatch);
-    FftLayout lay;
-    lay.n = P;
-    lay.howmany = kBatch;
-    lay.in_dist = lay.out_dist = P;
-    for (std::size_t r = r0; r < r1; ++r) {
-      cells.clear();
-      for (std::size_t d = 0; d < D; ++d) {
-        double p = 0;
-        for (std::size_t c = 0; c < C; ++c) p += std::norm(rd(c, r, d));
-        if (p / static_cast<double>(C) > gate) cells.push_back(static_cast<int>(d));
-      }
-      for (std::size_t b0 = 0; b0 < cells.size(); b0 += kBatch) {
-        const std::size_t nb = std::min<std::size_t>(kBatch, cells.size() - b0);
-        std::fill(best.begin(), best.end(), -1.0f);
-        std::fill(best_h.begin(), best_h.end(), 0);
-        for (int h = 0; h < N; ++h) {
-          if (!testable[static_cast<std::size_t>(h)]) continue;
-          std::fill(buf.begin(), buf.end(), cfloat(0, 0));
-          for (std::size_t i = 0; i < nb; ++i)
-            for (const Element& e : ap)
-              buf[i * P + static_cast<std::size_t>(e.index)] +=
-                  rd(static_cast<std::size_t>(e.channel), r, static_cast<std::size_t>(cells[b0 + i])) *
-                  rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(e.slot)];
-          fft_c2c(buf.data(), buf.data(), lay);
-          for (std::size_t i = 0; i < nb; ++i) {
-            float peak = 0;
-            for (int k = 0; k < P; ++k) peak = std::max(peak, std::norm(buf[i * P + static_cast<std::size_t>(k)]));
-            if (peak > best[i]) best[i] = peak, best_h[i] = h;  // strict: ties keep the lower hypothesis
-          }
-        }
-        for (std::size_t i = 0; i < nb; ++i) {
-          const std::size_t d = static_cast<std::size_t>(cells[b0 + i]);
-          // Coherence in [0, 1]: the best beam's share of the aperture energy (Cauchy-Schwarz bound).
-          double energy = 0;
-          for (const Element& e : ap) energy += std::norm(rd(static_cast<std::size_t>(e.channel), r, d));
-          const bool coherent = best[i] >= options.min_coherence * static_cast<double>(ap.size()) * energy;
-          const int h = coherent ? best_h[i] : 0;
-          s.hypothesis(r, d) = static_cast<std::uint8_t>(h);
-          if (!coherent) continue;
-          ++decided[r];
-          if (h == 0) continue;
-          ++nonzero[r];
-          for (std::size_t c = 0; c < C; ++c) rd(c, r, d) *= rot[static_cast<std::size_t>(h)][static_cast<std::size_t>(va[c].tdm_slot)];
-        }
-      }
-    }
-  });
+  const RowPass pass{aperture, va, rot, options, N, std::max(options.fft_bins, aperture.span),
+                     s.noise_power * std::pow(10.0, options.gate_db / 10.0), decided, nonzero};
+  parallel_for(R, options.threads, [&](std::size_t r0, std::size_t r1) { disambiguate_rows(rd, s, pass, r0, r1); });
   for (std::size_t r = 0; r < R; ++r) {
     s.decided_cells += decided[r];
     s.nonzero_cells += nonzero[r];
