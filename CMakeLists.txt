@@ -37,11 +37,27 @@ add_subdirectory(pipeline)
 add_subdirectory(train)
 add_subdirectory(demo)
 add_subdirectory(tools)
+
 add_subdirectory(bench)
 
 if(R2S2_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# The Python module: Debian's /usr/bin/python3 (not whichever python3 comes first on PATH), when present.
+option(R2S2_PYTHON "Build the Python module r2s2 (pybind11)" ON)
+if(R2S2_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "r2s2: Python module off (needs pybind11-dev and python3-dev)")
+  endif()
 endif()
 
 # CMake package so other projects can find_package(r2s2) and link r2s2::core.

@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev googletest libgtest-dev libgmock-dev
   libpng-dev zlib1g-dev
   python3 python3-numpy python3-torch
+  pybind11-dev python3-dev python3-pytest python3-matplotlib
   chromium
 )
 

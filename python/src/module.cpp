@@ -1,0 +1,458 @@
+// The Python extension r2s2._r2s2: the one place that talks to pybind11. Thin over core: the same names,
+// units and axis orders as the C++ API (docs/conventions.md). Arrays cross as NumPy arrays: outputs are
+// moved into the returned array (no copy); inputs are checked for dtype, rank and shape and copied once
+// into core's aligned arrays. Long calls release the GIL.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "r2s2/core/array.h"
+#include "r2s2/core/baselines.h"
+#include "r2s2/core/beamform.h"
+#include "r2s2/core/cfar.h"
+#include "r2s2/core/dataset.h"
+#include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
+#include "r2s2/core/metrics.h"
+#include "r2s2/core/point_targets.h"
+#include "r2s2/core/radar_config.h"
+#include "r2s2/core/range_doppler.h"
+#include "r2s2/core/window.h"
+
+namespace py = pybind11;
+
+namespace r2s2::python {
+namespace {
+
+using ComplexArray = py::array_t<std::complex<float>, py::array::c_style>;
+using FloatArray = py::array_t<float, py::array::c_style>;
+
+std::string shape_text(const std::vector<py::ssize_t>& shape) {
+  std::ostringstream s;
+  s << "(";
+  for (std::size_t i = 0; i < shape.size(); ++i) s << (i ? ", " : "") << shape[i];
+  s << (shape.size() == 1 ? ",)" : ")");
+  return s.str();
+}
+
+std::string shape_of(const py::array& a) {
+  return shape_text(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
+}
+
+// A NumPy argument as a complex64 3-D array; `expected` names the axes for the message.
+Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expected,
+                       const std::vector<py::ssize_t>& want = {}, bool allow_real = false) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::value_error(std::string(name) + ": expected a NumPy array " + expected + ", got " +
+                          std::string(py::str(py::type::of(obj))));
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (allow_real && a.dtype().is(py::dtype::of<float>())) a = a.attr("astype")("complex64");  // real samples
+  if (!a.dtype().is(py::dtype::of<std::complex<float>>()))
+    throw py::value_error(std::string(name) + ": expected dtype complex64" + (allow_real ? " (or float32)" : "") + " " +
+                          expected + ", got " + std::string(py::str(a.dtype())) + " (convert with .astype(numpy.complex64))");
+  if (a.ndim() != 3)
+    throw py::value_error(std::string(name) + ": expected a 3-D array " + expected + ", got shape " + shape_of(a));
+  for (std::size_t i = 0; i < want.size(); ++i)
+    if (want[i] >= 0 && a.shape(static_cast<py::ssize_t>(i)) != want[i])
+      throw py::value_error(std::string(name) + ": expected shape " + shape_text(want) + " " + expected + ", got " +
+                            shape_of(a));
+  const ComplexArray c = ComplexArray::ensure(a);  // C order (a copy only when the input is strided)
+  Array3<cfloat> out(static_cast<std::size_t>(a.shape(0)), static_cast<std::size_t>(a.shape(1)),
+                     static_cast<std::size_t>(a.shape(2)));
+  const cfloat* src = c.data();
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (!std::isfinite(src[i].real()) || !std::isfinite(src[i].imag()))
+      throw py::value_error(std::string(name) + ": element " + std::to_string(i) + " is not finite");
+    out.data()[i] = src[i];
+  }
+  return out;
+}
+
+// An ADC cube for `radar`: complex64 or (real samples) float32, of the radar's shape. A real-sampling radar
+// records no imaginary part, so a cube that has one is refused rather than silently truncated.
+AdcCube to_adc(const py::handle& obj, const RadarConfig& radar) {
+  AdcCube cube = to_cube(obj, "adc", "(virtual channel, chirp, sample)",
+                         {radar.num_virtual_channels(), radar.waveform.chirp_loops_per_frame,
+                          radar.waveform.samples_per_chirp},
+                         true);
+  if (radar.waveform.sampling == Sampling::Real)
+    for (std::size_t i = 0; i < cube.size(); ++i)
+      if (cube.data()[i].imag() != 0.0f)
+        throw py::value_error("adc: radar '" + radar.name + "' samples real, but element " + std::to_string(i) +
+                              " has an imaginary part");
+  return cube;
+}
+
+Array2<float> to_map(const py::handle& obj, const char* name, const char* expected) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::value_error(std::string(name) + ": expected a NumPy array " + expected);
+  const py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(py::dtype::of<float>()))
+    throw py::value_error(std::string(name) + ": expected dtype float32 " + expected + ", got " + std::string(py::str(a.dtype())));
+  if (a.ndim() != 2)
+    throw py::value_error(std::string(name) + ": expected a 2-D array " + expected + ", got shape " + shape_of(a));
+  const FloatArray c = FloatArray::ensure(a);
+  Array2<float> out(static_cast<std::size_t>(a.shape(0)), static_cast<std::size_t>(a.shape(1)));
+  std::copy(c.data(), c.data() + out.size(), out.data());
+  return out;
+}
+
+// Moves a core array into a NumPy array that owns it (no copy).
+template <class T>
+py::array to_numpy(Array3<T>&& a) {
+  auto* owner = new Array3<T>(std::move(a));
+  py::capsule free(owner, [](void* p) { delete static_cast<Array3<T>*>(p); });
+  return py::array_t<T>({owner->dim(0), owner->dim(1), owner->dim(2)}, owner->data(), free);
+}
+
+template <class T>
+py::array to_numpy(Array2<T>&& a) {
+  auto* owner = new Array2<T>(std::move(a));
+  py::capsule free(owner, [](void* p) { delete static_cast<Array2<T>*>(p); });
+  return py::array_t<T>({owner->rows(), owner->cols()}, owner->data(), free);
+}
+
+std::vector<bool> to_mask(const std::vector<bool>& known, std::size_t channels, const char* name) {
+  if (known.size() != channels)
+    throw py::value_error(std::string(name) + ": expected " + std::to_string(channels) + " booleans (one per channel), got " +
+                          std::to_string(known.size()));
+  return known;
+}
+
+RadarConfig preset(const std::string& name) {
+  std::stringstream dirs(R2S2_CONFIG_DIRS);
+  std::string dir;
+  std::string tried;
+  while (std::getline(dirs, dir, ':')) {
+    const std::string path = dir + "/radars/" + name + ".json";
+    if (std::filesystem::is_regular_file(path)) return load_radar_config(path);
+    tried += (tried.empty() ? "" : ", ") + path;
+  }
+  throw Error("radar preset '" + name + "' not found (looked for " + tried + ")");
+}
+
+py::dict metrics_dict(const ReconstructionMetrics& m) {
+  py::dict d;
+  for (const MetricField& f : metric_fields()) d[py::str(f.name)] = m.*(f.value);
+  return d;
+}
+
+// ---- datasets ----------------------------------------------------------------------------------------------
+
+class Dataset {
+ public:
+  explicit Dataset(std::string dir) : dir_(std::move(dir)), manifest_(load_dataset_manifest(dir_)) {}
+  std::size_t size() const { return manifest_.frames.size(); }
+  const DatasetManifest& manifest() const { return manifest_; }
+  const std::string& path() const { return dir_; }
+
+  // Frame at position `i` of the manifest (negative counts from the end, as Python lists do).
+  py::dict item(py::ssize_t i) const {
+    const auto n = static_cast<py::ssize_t>(size());
+    if (i < 0) i += n;
+    if (i < 0 || i >= n) throw py::index_error("r2s2.Dataset: index out of range (" + std::to_string(n) + " frames)");
+    const DatasetFrame& f = manifest_.frames[static_cast<std::size_t>(i)];
+    AdcCube adc;
+    {
+      py::gil_scoped_release release;
+      adc = read_dataset_frame(dir_, manifest_, f.index);
+    }
+    py::dict d;
+    d["index"] = f.index;
+    d["split"] = split_name(f.split);
+    d["group"] = f.group;
+    d["time_s"] = f.time_s;
+    d["adc"] = to_numpy(std::move(adc));
+    d["labels"] = f.has_labels ? py::module_::import("json").attr("loads")(read_text_file(dataset_labels_path(dir_, f.index)))
+                               : py::object(py::none());
+    return d;
+  }
+
+ private:
+  std::string dir_;
+  DatasetManifest manifest_;
+};
+
+}  // namespace
+
+void bind_radar(py::module_& m) {
+  py::class_<RadarConfig>(m, "RadarConfig", "The radar description: waveform, array, antenna and hardware (SI units).")
+      .def_static("load", &load_radar_config, py::arg("path"), "Reads and validates a radar JSON file.")
+      .def_static("from_json", &radar_config_from_json, py::arg("text"), py::arg("source") = "<string>",
+                  "Parses radar JSON; `source` names it in error messages.")
+      .def_static("preset", &preset, py::arg("name"), "A shipped preset by name (configs/radars/NAME.json), e.g. 'paper-16ch'.")
+      .def("to_json", [](const RadarConfig& r) { return radar_config_to_json(r); }, "The radar as JSON text.")
+      .def("save", [](const RadarConfig& r, const std::string& path) { save_radar_config(r, path); }, py::arg("path"),
+           "Writes the radar JSON atomically.")
+      .def("validate", &RadarConfig::validate, "Raises r2s2.Error naming the key when a value is inconsistent.")
+      .def_readwrite("name", &RadarConfig::name)
+      .def_property_readonly("range_resolution_m", &RadarConfig::range_resolution_m, "m: c / (2 sampled bandwidth)")
+      .def_property_readonly("max_range_m", &RadarConfig::max_range_m, "m: the range FFT's span")
+      .def_property_readonly("velocity_resolution_mps", &RadarConfig::velocity_resolution_mps, "m/s")
+      .def_property_readonly("max_velocity_mps", &RadarConfig::max_velocity_mps, "m/s: the unambiguous half-span")
+      .def_property_readonly("wavelength_m", &RadarConfig::wavelength_m, "m, at the centre of the sampled band")
+      .def_property_readonly("centre_frequency_hz", &RadarConfig::centre_frequency_hz, "Hz")
+      .def_property_readonly("range_bins", &RadarConfig::range_bins, "bins of the range FFT")
+      .def_property_readonly("doppler_bins", [](const RadarConfig& r) { return r.waveform.chirp_loops_per_frame; },
+                             "bins of the Doppler FFT (chirp loops per frame)")
+      .def_property_readonly("samples_per_chirp", [](const RadarConfig& r) { return r.waveform.samples_per_chirp; })
+      .def_property_readonly("num_tx", &RadarConfig::num_tx_in_order, "transmitters in TDM order")
+      .def_property_readonly("num_rx", &RadarConfig::num_rx)
+      .def_property_readonly("num_virtual_channels", &RadarConfig::num_virtual_channels)
+      .def_property_readonly("real_sampling", [](const RadarConfig& r) { return r.waveform.sampling == Sampling::Real; })
+      .def("azimuth_ula",
+           [](const RadarConfig& r) {
+             const UniformLine u = r.azimuth_ula();
+             return py::make_tuple(u.channels, u.spacing_m);
+           },
+           "(virtual-channel indices in increasing x, element spacing in m) of the azimuth ULA.")
+      .def("__repr__", [](const RadarConfig& r) { return "<r2s2.RadarConfig '" + r.name + "'>"; });
+}
+
+void bind_chain(py::module_& m) {
+  m.def(
+      "range_doppler",
+      [](const py::handle& adc, const RadarConfig& radar, const std::string& range_window, const std::string& doppler_window,
+         bool remove_dc, bool remove_static_clutter, bool compensate_tdm, bool disambiguate_tdm, int threads) {
+        RangeDopplerOptions o;
+        o.range_window = parse_window(range_window);
+        o.doppler_window = parse_window(doppler_window);
+        o.remove_dc = remove_dc;
+        o.remove_static_clutter = remove_static_clutter;
+        o.compensate_tdm = compensate_tdm;
+        o.disambiguate_tdm = disambiguate_tdm;
+        o.threads = threads;
+        AdcCube cube = to_adc(adc, radar);
+        RangeDopplerCube rd;
+        {
+          py::gil_scoped_release release;
+          rd = RangeDopplerProcessor(radar, o).process(cube);
+        }
+        return to_numpy(std::move(rd));
+      },
+      py::arg("adc"), py::arg("radar"), py::arg("range_window") = "hann", py::arg("doppler_window") = "hann",
+      py::arg("remove_dc") = false, py::arg("remove_static_clutter") = false, py::arg("compensate_tdm") = true,
+      py::arg("disambiguate_tdm") = true, py::arg("threads") = 0,
+      "Range and Doppler FFTs of one ADC cube (virtual channel, chirp, sample), complex64, in the radar's channel "
+      "order, with TDM compensation and per-cell alias disambiguation. Returns (virtual channel, range bin, Doppler "
+      "bin), Doppler fftshifted (zero velocity at bin D/2). Unnormalised FFTs with unit-gain windows.");
+  m.def(
+      "extract_ula",
+      [](const py::handle& rd, const RadarConfig& radar) {
+        RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
+        return to_numpy(extract_ula(cube, radar));
+      },
+      py::arg("rd"), py::arg("radar"), "The azimuth-ULA channels of a range-Doppler cube: (ULA element, range, Doppler).");
+  m.def(
+      "range_azimuth_map",
+      [](const py::handle& rd, const RadarConfig& radar, const std::string& beamformer, int azimuth_bins, int threads) {
+        RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
+        BeamformOptions o;
+        o.azimuth_bins = azimuth_bins;
+        o.threads = threads;
+        const BeamformerKind kind = parse_beamformer(beamformer);
+        RangeAzimuthMap map;
+        {
+          py::gil_scoped_release release;
+          map = range_azimuth_map(cube, radar, kind, o);
+        }
+        std::vector<double> az = azimuth_axis_rad(radar, kind, o);
+        return py::make_tuple(to_numpy(std::move(map)), az);
+      },
+      py::arg("rd"), py::arg("radar"), py::arg("beamformer") = "fft", py::arg("azimuth_bins") = 64, py::arg("threads") = 0,
+      "Range-azimuth power map (range bin, azimuth bin) summed over Doppler, and the azimuth of each column in rad "
+      "(NaN where an FFT bin is no direction). beamformer: fft, bartlett, capon, music or esprit.");
+  m.def(
+      "estimate_azimuths",
+      [](const std::vector<std::complex<float>>& cell, const RadarConfig& radar, const std::string& beamformer,
+         int max_targets) {
+        if (static_cast<int>(cell.size()) != radar.num_virtual_channels())
+          throw py::value_error("cell: expected " + std::to_string(radar.num_virtual_channels()) +
+                                " complex values (one per virtual channel), got " + std::to_string(cell.size()));
+        std::vector<cfloat> c(cell.begin(), cell.end());
+        return estimate_azimuths(c, radar, parse_beamformer(beamformer), BeamformOptions{}, max_targets);
+      },
+      py::arg("cell"), py::arg("radar"), py::arg("beamformer") = "fft", py::arg("max_targets") = 1,
+      "Azimuths (rad, strongest first) of up to max_targets sources in one range-Doppler cell (all virtual channels).");
+  m.def(
+      "range_doppler_power",
+      [](const py::handle& rd, int threads) {
+        RangeDopplerCube cube = to_cube(rd, "rd", "(channel, range, Doppler)");
+        return to_numpy(range_doppler_power(cube, threads));
+      },
+      py::arg("rd"), py::arg("threads") = 0, "Power summed over channels: (range, Doppler) float32.");
+  m.def(
+      "cfar",
+      [](const py::handle& power, const std::string& kind, double pfa, int guard_range, int guard_doppler,
+         int train_range, int train_doppler, int looks, int threads) {
+        CfarOptions o;
+        o.kind = parse_cfar(kind);
+        o.pfa = pfa;
+        o.guard_range = guard_range;
+        o.guard_doppler = guard_doppler;
+        o.train_range = train_range;
+        o.train_doppler = train_doppler;
+        o.looks = looks;
+        o.threads = threads;
+        const Array2<float> p = to_map(power, "power", "(range, Doppler)");
+        CfarResult r;
+        {
+          py::gil_scoped_release release;
+          r = cfar_2d(p, o);
+        }
+        py::dict d;
+        d["count"] = r.count;
+        d["detected"] = to_numpy(std::move(r.detected));
+        d["threshold"] = to_numpy(std::move(r.threshold));
+        d["noise"] = to_numpy(std::move(r.noise));
+        return d;
+      },
+      py::arg("power"), py::arg("kind") = "ca", py::arg("pfa") = 1e-4, py::arg("guard_range") = 2,
+      py::arg("guard_doppler") = 2, py::arg("train_range") = 8, py::arg("train_doppler") = 4, py::arg("looks") = 1,
+      py::arg("threads") = 0,
+      "2-D CFAR (ca or os) on a square-law (range, Doppler) map: detected (uint8), threshold and noise maps, count.");
+  m.def(
+      "reconstruct_channels",
+      [](const py::handle& ula_rd, const std::vector<bool>& known, const std::string& method, const RadarConfig* radar,
+         int threads) {
+        Array3<cfloat> cube = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)");
+        const std::vector<bool> mask = to_mask(known, cube.dim(0), "known");
+        ReconstructionOptions o;
+        o.threads = threads;
+        if (radar) set_tdm_slots(o, *radar);
+        {
+          py::gil_scoped_release release;
+          reconstruct_channels(cube, mask, parse_reconstruction(method), o);
+        }
+        return to_numpy(std::move(cube));
+      },
+      py::arg("ula_rd"), py::arg("known"), py::arg("method") = "zero_fill", py::arg("radar") = nullptr,
+      py::arg("threads") = 0,
+      "A baseline completion of the channels where known is False: zero_fill, linear, cubic, burg or plane_wave. "
+      "Give the radar so the TDM-aware baselines see each element's TDM slot.");
+  m.attr("baseline_names") = reconstruction_names();
+  m.def(
+      "reconstruction_metrics",
+      [](const py::handle& pred, const py::handle& label, const std::vector<int>& evaluated, int beam_nfft,
+         double signal_over_noise_db) {
+        Array3<cfloat> l = to_cube(label, "label", "(ULA element, range, Doppler)");
+        Array3<cfloat> p = to_cube(pred, "pred", "(ULA element, range, Doppler), the label's shape",
+                                   {static_cast<py::ssize_t>(l.dim(0)), static_cast<py::ssize_t>(l.dim(1)),
+                                    static_cast<py::ssize_t>(l.dim(2))});
+        MetricOptions o;
+        o.signal_over_noise_db = signal_over_noise_db;
+        return metrics_dict(reconstruction_metrics(p, l, evaluated, beam_nfft, o));
+      },
+      py::arg("pred"), py::arg("label"), py::arg("evaluated"), py::arg("beam_nfft") = 0,
+      py::arg("signal_over_noise_db") = 10.0,
+      "The paper's metrics (docs/training.md) of a completed ULA cube against the full one, over the evaluated "
+      "channels: rd_l1, bf_l1 (paper reading), cell readings, signal-cell L1, noise leak (dB), PSNR (dB).");
+  m.def(
+      "point_target_cube",
+      [](const RadarConfig& radar, const std::vector<py::dict>& targets, double noise_power, std::uint64_t seed, int threads) {
+        std::vector<PointScatterer> ts;
+        for (const py::dict& d : targets) {
+          PointScatterer p;
+          for (auto item : d) {
+            const std::string key = py::str(item.first);
+            const double v = item.second.cast<double>();
+            if (key == "range_m") p.range_m = v;
+            else if (key == "velocity_mps") p.velocity_mps = v;
+            else if (key == "azimuth_rad") p.azimuth_rad = v;
+            else if (key == "elevation_rad") p.elevation_rad = v;
+            else if (key == "amplitude") p.amplitude = v;
+            else if (key == "phase_rad") p.phase_rad = v;
+            else
+              throw py::value_error("targets: unknown key '" + key +
+                                    "' (range_m, velocity_mps, azimuth_rad, elevation_rad, amplitude, phase_rad)");
+          }
+          ts.push_back(p);
+        }
+        PointTargetCubeOptions o;
+        o.noise_power = noise_power;
+        o.seed = seed;
+        o.threads = threads;
+        AdcCube cube;
+        {
+          py::gil_scoped_release release;
+          cube = point_target_cube(radar, ts, o);
+        }
+        return to_numpy(std::move(cube));
+      },
+      py::arg("radar"), py::arg("targets"), py::arg("noise_power") = 0.0, py::arg("seed") = 1, py::arg("threads") = 0,
+      "Exact FMCW ADC cube (virtual channel, chirp, sample) of ideal point scatterers, each a dict of range_m, "
+      "velocity_mps (positive receding), azimuth_rad (positive toward +x), elevation_rad, amplitude (ADC units), "
+      "phase_rad; plus white noise of noise_power ADC units^2 per sample drawn from `seed`.");
+}
+
+void bind_dataset(py::module_& m) {
+  py::class_<Dataset>(m, "Dataset", "An r2s2 dataset directory (docs/dataset.md): frames with their split and labels.")
+      .def(py::init<std::string>(), py::arg("path"))
+      .def("__len__", &Dataset::size)
+      .def("__getitem__", &Dataset::item, py::arg("i"),
+           "Frame i of the manifest: dict of index, split, group, time_s, adc (virtual channel, chirp, sample; "
+           "complex64) and labels (the parsed labels JSON, or None).")
+      .def("__iter__", [](py::object self) { return py::module_::import("r2s2").attr("_iterate")(self); })
+      .def_property_readonly("radar", [](const Dataset& d) { return d.manifest().radar; }, "The radar it was made with.")
+      .def_property_readonly("path", &Dataset::path)
+      .def_property_readonly("provenance", [](const Dataset& d) {
+        return py::module_::import("json").attr("loads")(d.manifest().provenance_json);
+      })
+      .def("indices", [](const Dataset& d, const std::string& split) { return d.manifest().frame_indices(parse_split(split)); },
+           py::arg("split"), "Frame indices of a split: train, val or test.");
+  m.def(
+      "write_dataset_frame",
+      [](const std::string& dir, const RadarConfig& radar, int index, const py::handle& adc) {
+        AdcCube cube = to_adc(adc, radar);
+        py::gil_scoped_release release;
+        write_dataset_frame(dir, radar, index, cube);
+      },
+      py::arg("path"), py::arg("radar"), py::arg("index"), py::arg("adc"),
+      "Writes DATASET/frames/NNNNNN.adc.npy atomically (the manifest is written by save_dataset).");
+  m.def(
+      "save_dataset",
+      [](const std::string& dir, const RadarConfig& radar, const std::vector<py::dict>& frames, const std::string& provenance) {
+        DatasetManifest man;
+        man.radar = radar;
+        man.provenance_json = provenance;
+        for (const py::dict& f : frames) {
+          DatasetFrame fr;
+          fr.index = f["index"].cast<int>();
+          fr.split = parse_split(f.contains("split") ? f["split"].cast<std::string>() : std::string("train"));
+          fr.group = f.contains("group") ? f["group"].cast<std::string>() : std::string();
+          fr.time_s = f.contains("time_s") ? f["time_s"].cast<double>() : 0.0;
+          fr.has_labels = std::filesystem::is_regular_file(dataset_labels_path(dir, fr.index));
+          man.frames.push_back(fr);
+        }
+        std::sort(man.frames.begin(), man.frames.end(), [](const DatasetFrame& a, const DatasetFrame& b) { return a.index < b.index; });
+        save_dataset_manifest(dir, man);
+      },
+      py::arg("path"), py::arg("radar"), py::arg("frames"), py::arg("provenance") = "{\"kind\": \"python\"}",
+      "Writes DATASET/manifest.json for frames already written: each a dict of index, split (train/val/test), "
+      "group and time_s; provenance is a JSON object text.");
+}
+
+PYBIND11_MODULE(_r2s2, m) {
+  m.doc() = "r2s2: learned radar super-resolution (R2-S2); the C++ core on NumPy arrays.";
+  m.attr("__version__") = R2S2_VERSION;
+  static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    }
+  });
+  bind_radar(m);
+  bind_chain(m);
+  bind_dataset(m);
+}
+
+}  // namespace r2s2::python

@@ -1,0 +1,55 @@
+"""Datasets: a round trip through r2s2.Dataset, and equality with the CLI's processing of the same frame."""
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import r2s2
+from conftest import point_target
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory, radar):
+    path = str(tmp_path_factory.mktemp("ds"))
+    frames = []
+    for i in range(3):
+        adc = r2s2.point_target_cube(radar, [point_target(radar, 20 + 10 * i, i, 10.0 * i)], noise_power=1e-6, seed=i + 1)
+        r2s2.write_dataset_frame(path, radar, i, adc)
+        frames.append({"index": i, "split": "val" if i == 2 else "train", "group": "g%d" % (i // 2), "time_s": 0.1 * i})
+    r2s2.save_dataset(path, radar, frames)
+    return path
+
+
+def test_round_trip(dataset, radar):
+    ds = r2s2.Dataset(dataset)
+    assert len(ds) == 3
+    assert ds.radar.to_json() == radar.to_json()
+    assert ds.indices("train") == [0, 1] and ds.indices("val") == [2]
+    assert ds.provenance == {"kind": "python"}
+    frames = list(ds)
+    assert [f["index"] for f in frames] == [0, 1, 2]
+    assert frames[1]["group"] == "g0" and frames[1]["time_s"] == pytest.approx(0.1)
+    want = r2s2.point_target_cube(radar, [point_target(radar, 30, 1, 10.0)], noise_power=1e-6, seed=2)
+    assert np.array_equal(frames[1]["adc"], want)  # stored bit for bit
+    assert ds[-1]["index"] == 2
+    with pytest.raises(IndexError):
+        ds[3]
+
+
+def test_missing_dataset_names_the_path(tmp_path):
+    with pytest.raises(r2s2.Error, match=str(tmp_path)):
+        r2s2.Dataset(str(tmp_path / "nothing"))
+
+
+def test_range_doppler_equals_the_cli(dataset, radar, tool, tmp_path):
+    frame = os.path.join(dataset, "frames", "000001.adc.npy")
+    radar_path = str(tmp_path / "radar.json")
+    radar.save(radar_path)
+    out = str(tmp_path / "proc")
+    subprocess.run([tool, "process", "--radar", radar_path, "--in", frame, "--out", out, "--threads", "2"],
+                   check=True, capture_output=True)
+    cli = np.load(os.path.join(out, "rd.npy"))
+    ours = r2s2.range_doppler(np.load(frame), radar, threads=2)
+    assert cli.shape == ours.shape
+    assert np.array_equal(cli, ours)  # one code path: identical bits
