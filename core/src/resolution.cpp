@@ -456,16 +456,10 @@ DeviceErrors load_device_errors(const std::string& dataset_dir, const RadarConfi
   return d;
 }
 
-ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const ResolutionOptions& o,
-                                             const ChannelCompleter& model, const std::string& model_name) {
-  const auto t_start = std::chrono::steady_clock::now();
-  radar.validate();
-  Study st;
-  st.radar = &radar;
-  st.o = &o;
-  st.ula = radar.azimuth_ula();
-  st.n = static_cast<int>(st.ula.channels.size());
-  const int n = st.n;
+namespace {
+
+// The options' checks that need the radar (the ULA length n included).
+void check_resolution_options(const RadarConfig& radar, const ResolutionOptions& o, int n) {
   if (n < 4) throw Error("resolution: radar '" + radar.name + "' has a " + std::to_string(n) + "-element azimuth ULA; need at least 4");
   if (o.snr_db.empty()) throw Error("resolution: no SNR given");
   for (double s : o.snr_db)
@@ -488,7 +482,12 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
     for (double v : *list)
       if (!std::isfinite(v)) throw Error("resolution: device errors hold a non-finite value");
   }
-  st.input = o.input_channels;
+}
+
+// The input sub-array: the options' channels, or the central quarter of the ULA (at least 2).
+void choose_input_channels(Study& st) {
+  const int n = st.n;
+  st.input = st.o->input_channels;
   if (st.input.empty()) {
     const int k = std::max(2, n / 4);
     for (int i = 0; i < k; ++i) st.input.push_back((n - k) / 2 + i);
@@ -502,15 +501,15 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
   for (std::size_t i = 1; i < st.input.size(); ++i)
     if (st.input[i] != st.input[i - 1] + 1) throw Error("resolution: input channels must be contiguous (a sub-array), e.g. 6,7,8,9");
   st.k = static_cast<int>(st.input.size());
-  const int k = st.k;
-  st.sub = input_subarray_radar(radar, st.ula, st.input);
-  st.wavelength = radar.wavelength_m();
-  st.d_over_lambda = st.ula.spacing_m / st.wavelength;
+}
 
-  // Geometry. Range-Doppler processing is linear and the pair shares range and velocity, so each trial is
-  // a superposition of one processed unit response per TDM slot, scaled by each channel's complex steering
-  // factor, plus processed noise. The responses come from the exact closed-form beat signal of one element
-  // at the origin (narrowband array model: the element offsets change only the carrier phase).
+// Geometry. Range-Doppler processing is linear and the pair shares range and velocity, so each trial is
+// a superposition of one processed unit response per TDM slot, scaled by each channel's complex steering
+// factor, plus processed noise. The responses come from the exact closed-form beat signal of one element
+// at the origin (narrowband array model: the element offsets change only the carrier phase).
+void set_up_geometry(Study& st) {
+  const RadarConfig& radar = *st.radar;
+  const ResolutionOptions& o = *st.o;
   Geometry& g = st.g;
   g.radar = &radar;
   g.rdo.threads = 1;  // parallelism is over trials
@@ -551,7 +550,11 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
   for (float w : make_window(g.rdo.doppler_window, radar.waveform.chirp_loops_per_frame)) wd2 += double(w) * w;
   st.noise_gain = wr2 * wd2;
   st.noise_rdp = std::make_unique<RangeDopplerProcessor>(radar, g.rdo);
+}
 
+// The summary before any scoring: options, reference SNR and the methods (the model, when given, fifth).
+ResolutionSummary start_summary(const Study& st, const ChannelCompleter& model, const std::string& model_name) {
+  const ResolutionOptions& o = *st.o;
   ResolutionSummary summary;
   summary.options = o;
   summary.options.input_channels = st.input;
@@ -561,13 +564,10 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
   summary.methods = {"input_fft", "full_fft", "burg", "music"};
   if (model) summary.methods.push_back(model_name);
   summary.input_channels = st.input;
-  const int n_methods = static_cast<int>(summary.methods.size());
-  const int model_index = model ? 4 : -1;
+  return summary;
+}
 
-  st.music.sources = 2;
-  st.music.subarray = std::min(k, std::max(3, k - 1));
-  st.threads = o.threads <= 0 ? default_thread_count() : o.threads;
-
+std::vector<ConditionSpec> study_conditions(const RadarConfig& radar, const ResolutionOptions& o) {
   std::vector<ConditionSpec> conditions = {{"ideal", "equal powers, zero Doppler, ideal array", false}};
   if (o.training_like) {
     char desc[512];
@@ -575,142 +575,231 @@ ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const Res
                   o.weaker_target_db, o.velocity_fraction * radar.max_velocity_mps(), o.device.source.c_str());
     conditions.push_back({"training_like", desc, true});
   }
+  return conditions;
+}
+
+// The model's window of the range-Doppler map: win_r x win_d bins from range bin r0 (all 0 without a model).
+struct ModelWindow {
+  int win_r = 0, win_d = 0, r0 = 0;
+};
+
+// Fixed by the completer (0 = whole axis) or chosen on probe trials; recorded in the summary.
+ModelWindow model_window(const Study& st, const ChannelCompleter& model, const std::vector<ConditionSpec>& conditions,
+                         const std::vector<std::complex<double>>& dev_gains, ResolutionSummary& summary) {
+  const Geometry& g = st.g;
+  ModelWindow w;
+  if (!model) return w;
+  if (model.range_bins < 0 || model.doppler_bins < 0 || model.size_multiple < 1)
+    throw Error("resolution: model cube size must not be negative and size_multiple at least 1");
+  if (model.auto_window) {
+    const WindowChoice c = choose_window(st, model, conditions, dev_gains);
+    w.win_r = c.range_bins;
+    w.win_d = c.doppler_bins;
+    summary.model_window_deviation = c.deviation;
+  } else {
+    w.win_r = model.range_bins == 0 ? g.range_bins : std::min(model.range_bins, g.range_bins);
+    w.win_d = model.doppler_bins == 0 ? g.doppler_bins : std::min(model.doppler_bins, g.doppler_bins);
+    if (w.win_r == g.range_bins && w.win_d == g.doppler_bins) summary.model_window_deviation = 0;
+  }
+  w.r0 = first_bin(g.rb, w.win_r, g.range_bins);
+  summary.model_range_bins = w.win_r;
+  summary.model_doppler_bins = w.win_d;
+  return w;
+}
+
+// Which of the four baseline methods (input FFT, full FFT, Burg, MUSIC) resolve the pair of trial t at a
+// half separation; `method` >= 0 scores that method only.
+std::array<std::uint8_t, 4> baseline_hits(const Study& st, const Trial& t, double half,
+                                          const std::vector<std::complex<double>>& gains, int method) {
+  const ResolutionOptions& o = *st.o;
+  const int n = st.n, k = st.k;
+  const double az[2] = {t.centre - half, t.centre + half};
+  std::vector<cfloat> full(t.noise_cell), in(k);
+  for (int c = 0; c < n; ++c) add_echo(st, t, az, c, gains, &full[c], st.g.rb, 1, t.cell(), 1);
+  for (int c = 0; c < k; ++c) in[c] = full[st.input[c]];
+  auto want = [&](int m) { return method < 0 || method == m; };
+  std::array<std::uint8_t, 4> hits = {0, 0, 0, 0};
+  if (want(0)) hits[0] = resolved_in_spectrum(spectrum_of(in, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
+  if (want(1)) hits[1] = resolved_in_spectrum(spectrum_of(full, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
+  if (want(2)) {
+    std::vector<cfloat> burg(full);
+    for (int c = 0; c < n; ++c)
+      if (!st.known[c]) burg[c] = cfloat(0, 0);
+    reconstruct_vector(burg, st.known, ReconstructionMethod::Burg);
+    hits[2] = resolved_in_spectrum(spectrum_of(burg, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
+  }
+  if (want(3)) hits[3] = resolved_by_estimates(estimate_azimuths(in, st.sub, BeamformerKind::Music, st.music, 2), az[0], az[1]);
+  return hits;
+}
+
+// Resolved counts of one (condition, SNR) over its trials, per method and separation. Counts are cached per
+// method, so grid points are scored once.
+class SeparationScores {
+ public:
+  SeparationScores(const Study& st, const ChannelCompleter& model, const std::vector<Trial>& trials,
+                   const std::vector<std::complex<double>>& gains, const ModelWindow& win, int n_methods, int model_index)
+      : st_(st), model_(model), trials_(trials), gains_(gains), win_(win), model_index_(model_index), cache_(n_methods) {}
+
+  // Scores one separation for one method (-1 = every method but the model) over all trials.
+  void score(double sep_deg, int method) {
+    if (model_ && method == model_index_)
+      score_model(sep_deg);
+    else
+      score_baselines(sep_deg, method);
+  }
+  // Resolved fraction of a method at a separation, scored on first use.
+  double rate(int method, double sep_deg) {
+    auto it = cache_[method].find(sep_deg);
+    if (it == cache_[method].end()) {
+      score(sep_deg, method);
+      it = cache_[method].find(sep_deg);
+    }
+    return static_cast<double>(it->second) / st_.o->trials;
+  }
+  const std::map<double, int>& counts(int method) const { return cache_[method]; }
+
+ private:
+  void score_model(double sep_deg) {
+    const ResolutionOptions& o = *st_.o;
+    const double half = 0.5 * sep_deg * kDeg;
+    constexpr int kChunk = 64;  // cubes per completer call: bounded memory, full batches
+    int count = 0;
+    for (int c0 = 0; c0 < o.trials; c0 += kChunk) {
+      const int c1 = std::min(o.trials, c0 + kChunk);
+      std::vector<Array3<cfloat>> cubes(c1 - c0);
+      parallel_for(static_cast<std::size_t>(c1 - c0), st_.threads, [&](std::size_t a, std::size_t b) {
+        for (std::size_t i = a; i < b; ++i) cubes[i] = model_input(st_, trials_[c0 + i], half, gains_, win_.r0);
+      });
+      model_.complete(cubes, st_.known);
+      for (int i = 0; i < c1 - c0; ++i) {
+        const Trial& t = trials_[c0 + i];
+        const std::vector<cfloat> completed =
+            completed_cell(cubes[i], st_.n, win_.win_r, win_.win_d, st_.g.rb - win_.r0, t.cell() - t.d0);
+        count += resolved_in_spectrum(spectrum_of(completed, o.spectrum_bins, st_.d_over_lambda), t.centre - half,
+                                      t.centre + half, o.dip_db);
+      }
+    }
+    cache_[model_index_][sep_deg] = count;
+  }
+
+  void score_baselines(double sep_deg, int method) {
+    const ResolutionOptions& o = *st_.o;
+    const double half = 0.5 * sep_deg * kDeg;
+    std::vector<std::array<std::uint8_t, 4>> hits(o.trials);
+    parallel_for(static_cast<std::size_t>(o.trials), st_.threads, [&](std::size_t t0, std::size_t t1) {
+      for (std::size_t ti = t0; ti < t1; ++ti) hits[ti] = baseline_hits(st_, trials_[ti], half, gains_, method);
+    });
+    for (int m = 0; m < 4; ++m) {
+      if (method >= 0 && method != m) continue;
+      int count = 0;
+      for (const auto& h : hits) count += h[m];
+      cache_[m][sep_deg] = count;
+    }
+  }
+
+  const Study& st_;
+  const ChannelCompleter& model_;
+  const std::vector<Trial>& trials_;
+  const std::vector<std::complex<double>>& gains_;
+  const ModelWindow& win_;
+  const int model_index_;
+  std::vector<std::map<double, int>> cache_;
+};
+
+// One method's curve: the threshold bracket and every separation scored on the way.
+ResolutionCurve resolution_curve(const ResolutionOptions& o, const std::string& condition, const std::string& method,
+                                 double snr_db, const std::map<double, int>& counts, double lo, double hi) {
+  ResolutionCurve c;
+  c.condition = condition;
+  c.method = method;
+  c.snr_db = snr_db;
+  c.trials = o.trials;
+  c.min_separation_deg = hi;
+  c.bracket_low_deg = lo;
+  for (const auto& [sep, count] : counts) {
+    ResolutionPoint p;
+    p.separation_deg = sep;
+    p.resolved = count;
+    p.probability = static_cast<double>(count) / o.trials;
+    std::tie(p.ci95_low, p.ci95_high) = wilson_interval(count, o.trials);
+    c.points.push_back(p);
+  }
+  return c;
+}
+
+// Every method's curve for condition ci at SNR si, appended to the summary.
+void measure_at_snr(const Study& st, const ChannelCompleter& model, std::size_t ci, const ConditionSpec& cond,
+                    std::size_t si, const std::vector<std::complex<double>>& gains, const ModelWindow& win,
+                    ResolutionSummary& summary) {
+  const ResolutionOptions& o = *st.o;
+  const RadarConfig& radar = *st.radar;
+  const std::size_t nv = static_cast<std::size_t>(radar.num_virtual_channels());
+  const double noise_power = st.cell_power / (std::pow(10.0, o.snr_db[si] / 10.0) * st.noise_gain);
+  // Per-trial draws and noise, shared by every separation (common random numbers).
+  std::vector<Trial> trials(o.trials);
+  parallel_for(static_cast<std::size_t>(o.trials), st.threads, [&](std::size_t t0, std::size_t t1) {
+    AdcCube noise(nv, radar.waveform.chirp_loops_per_frame, radar.waveform.samples_per_chirp);
+    for (std::size_t ti = t0; ti < t1; ++ti)
+      trials[ti] = make_trial(st, ci, si, ti, cond.training_like, noise_power, win.win_r, win.win_d, win.r0, noise);
+  });
+
+  const int n_methods = static_cast<int>(summary.methods.size());
+  SeparationScores scores(st, model, trials, gains, win, n_methods, model ? 4 : -1);
+  // The coarse grid for every non-model method in one pass per separation, then each method's search
+  // (which finds the grid in the cache).
+  {
+    std::vector<double> grid;
+    for (int i = 0;; ++i) {
+      const double s = o.min_separation_deg + i * o.coarse_step_deg;
+      if (s > o.max_separation_deg - 1e-9) break;
+      grid.push_back(s);
+    }
+    grid.push_back(o.max_separation_deg);
+    for (double s : grid) scores.score(s, -1);
+  }
+  for (int m = 0; m < n_methods; ++m) {
+    const auto [lo, hi] = search_threshold([&scores, m](double sep_deg) { return scores.rate(m, sep_deg); },
+                                           o.min_separation_deg, o.max_separation_deg, o.coarse_step_deg,
+                                           o.precision_deg, o.required_probability);
+    summary.curves.push_back(resolution_curve(o, cond.name, summary.methods[m], o.snr_db[si], scores.counts(m), lo, hi));
+  }
+}
+
+}  // namespace
+
+ResolutionSummary measure_angular_resolution(const RadarConfig& radar, const ResolutionOptions& o,
+                                             const ChannelCompleter& model, const std::string& model_name) {
+  const auto t_start = std::chrono::steady_clock::now();
+  radar.validate();
+  Study st;
+  st.radar = &radar;
+  st.o = &o;
+  st.ula = radar.azimuth_ula();
+  st.n = static_cast<int>(st.ula.channels.size());
+  check_resolution_options(radar, o, st.n);
+  choose_input_channels(st);
+  st.sub = input_subarray_radar(radar, st.ula, st.input);
+  st.wavelength = radar.wavelength_m();
+  st.d_over_lambda = st.ula.spacing_m / st.wavelength;
+  set_up_geometry(st);
+
+  ResolutionSummary summary = start_summary(st, model, model_name);
+  st.music.sources = 2;
+  st.music.subarray = std::min(st.k, std::max(3, st.k - 1));
+  st.threads = o.threads <= 0 ? default_thread_count() : o.threads;
+
+  const std::vector<ConditionSpec> conditions = study_conditions(radar, o);
   const std::vector<std::complex<double>> no_gains;
   const std::vector<std::complex<double>> dev_gains = device_gains(st, o.device);
-
-  // Model window: fixed by the completer (0 = whole axis) or chosen on probe trials.
-  int win_r = 0, win_d = 0, r0 = 0;
-  if (model) {
-    if (model.range_bins < 0 || model.doppler_bins < 0 || model.size_multiple < 1)
-      throw Error("resolution: model cube size must not be negative and size_multiple at least 1");
-    if (model.auto_window) {
-      const WindowChoice w = choose_window(st, model, conditions, dev_gains);
-      win_r = w.range_bins;
-      win_d = w.doppler_bins;
-      summary.model_window_deviation = w.deviation;
-    } else {
-      win_r = model.range_bins == 0 ? g.range_bins : std::min(model.range_bins, g.range_bins);
-      win_d = model.doppler_bins == 0 ? g.doppler_bins : std::min(model.doppler_bins, g.doppler_bins);
-      if (win_r == g.range_bins && win_d == g.doppler_bins) summary.model_window_deviation = 0;
-    }
-    r0 = first_bin(g.rb, win_r, g.range_bins);
-    summary.model_range_bins = win_r;
-    summary.model_doppler_bins = win_d;
-  }
+  const ModelWindow win = model_window(st, model, conditions, dev_gains, summary);
 
   for (std::size_t ci = 0; ci < conditions.size(); ++ci) {
     const ConditionSpec& cond = conditions[ci];
     const std::vector<std::complex<double>>& gains = cond.training_like ? dev_gains : no_gains;
+    for (std::size_t si = 0; si < o.snr_db.size(); ++si) measure_at_snr(st, model, ci, cond, si, gains, win, summary);
     ResolutionCondition rc;
     rc.name = cond.name;
     rc.description = cond.description;
-    for (std::size_t si = 0; si < o.snr_db.size(); ++si) {
-      const double noise_power = st.cell_power / (std::pow(10.0, o.snr_db[si] / 10.0) * st.noise_gain);
-      // Per-trial draws and noise, shared by every separation (common random numbers).
-      std::vector<Trial> trials(o.trials);
-      parallel_for(static_cast<std::size_t>(o.trials), st.threads, [&](std::size_t t0, std::size_t t1) {
-        AdcCube noise(nv, radar.waveform.chirp_loops_per_frame, radar.waveform.samples_per_chirp);
-        for (std::size_t ti = t0; ti < t1; ++ti)
-          trials[ti] = make_trial(st, ci, si, ti, cond.training_like, noise_power, win_r, win_d, r0, noise);
-      });
-
-      // Scores one separation for one method (-1 = every method but the model) over all trials; the
-      // counts are cached per method so grid points are scored once.
-      std::vector<std::map<double, int>> cache(n_methods);
-      auto score = [&](double sep_deg, int method) {
-        const double half = 0.5 * sep_deg * kDeg;
-        if (model && method == model_index) {
-          constexpr int kChunk = 64;  // cubes per completer call: bounded memory, full batches
-          int count = 0;
-          for (int c0 = 0; c0 < o.trials; c0 += kChunk) {
-            const int c1 = std::min(o.trials, c0 + kChunk);
-            std::vector<Array3<cfloat>> cubes(c1 - c0);
-            parallel_for(static_cast<std::size_t>(c1 - c0), st.threads, [&](std::size_t a, std::size_t b) {
-              for (std::size_t i = a; i < b; ++i) cubes[i] = model_input(st, trials[c0 + i], half, gains, r0);
-            });
-            model.complete(cubes, st.known);
-            for (int i = 0; i < c1 - c0; ++i) {
-              const Trial& t = trials[c0 + i];
-              const std::vector<cfloat> completed = completed_cell(cubes[i], n, win_r, win_d, g.rb - r0, t.cell() - t.d0);
-              count += resolved_in_spectrum(spectrum_of(completed, o.spectrum_bins, st.d_over_lambda), t.centre - half,
-                                            t.centre + half, o.dip_db);
-            }
-          }
-          cache[method][sep_deg] = count;
-          return;
-        }
-        std::vector<std::array<std::uint8_t, 4>> hits(o.trials);
-        parallel_for(static_cast<std::size_t>(o.trials), st.threads, [&](std::size_t t0, std::size_t t1) {
-          for (std::size_t ti = t0; ti < t1; ++ti) {
-            const Trial& t = trials[ti];
-            const double az[2] = {t.centre - half, t.centre + half};
-            std::vector<cfloat> full(t.noise_cell), in(k);
-            for (int c = 0; c < n; ++c) add_echo(st, t, az, c, gains, &full[c], g.rb, 1, t.cell(), 1);
-            for (int c = 0; c < k; ++c) in[c] = full[st.input[c]];
-            auto want = [&](int m) { return method < 0 || method == m; };
-            hits[ti] = {0, 0, 0, 0};
-            if (want(0)) hits[ti][0] = resolved_in_spectrum(spectrum_of(in, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
-            if (want(1)) hits[ti][1] = resolved_in_spectrum(spectrum_of(full, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
-            if (want(2)) {
-              std::vector<cfloat> burg(full);
-              for (int c = 0; c < n; ++c)
-                if (!st.known[c]) burg[c] = cfloat(0, 0);
-              reconstruct_vector(burg, st.known, ReconstructionMethod::Burg);
-              hits[ti][2] = resolved_in_spectrum(spectrum_of(burg, o.spectrum_bins, st.d_over_lambda), az[0], az[1], o.dip_db);
-            }
-            if (want(3)) hits[ti][3] = resolved_by_estimates(estimate_azimuths(in, st.sub, BeamformerKind::Music, st.music, 2), az[0], az[1]);
-          }
-        });
-        for (int m = 0; m < 4; ++m) {
-          if (method >= 0 && method != m) continue;
-          int count = 0;
-          for (const auto& h : hits) count += h[m];
-          cache[m][sep_deg] = count;
-        }
-      };
-      auto rate = [&](int method) {
-        return [&, method](double sep_deg) {
-          auto it = cache[method].find(sep_deg);
-          if (it == cache[method].end()) {
-            score(sep_deg, method);
-            it = cache[method].find(sep_deg);
-          }
-          return static_cast<double>(it->second) / o.trials;
-        };
-      };
-      // The coarse grid for every non-model method in one pass per separation, then each method's search
-      // (which finds the grid in the cache).
-      {
-        std::vector<double> grid;
-        for (int i = 0;; ++i) {
-          const double s = o.min_separation_deg + i * o.coarse_step_deg;
-          if (s > o.max_separation_deg - 1e-9) break;
-          grid.push_back(s);
-        }
-        grid.push_back(o.max_separation_deg);
-        for (double s : grid) score(s, -1);
-      }
-      for (int m = 0; m < n_methods; ++m) {
-        const auto [lo, hi] = search_threshold(rate(m), o.min_separation_deg, o.max_separation_deg, o.coarse_step_deg,
-                                               o.precision_deg, o.required_probability);
-        ResolutionCurve c;
-        c.condition = cond.name;
-        c.method = summary.methods[m];
-        c.snr_db = o.snr_db[si];
-        c.trials = o.trials;
-        c.min_separation_deg = hi;
-        c.bracket_low_deg = lo;
-        for (const auto& [sep, count] : cache[m]) {
-          ResolutionPoint p;
-          p.separation_deg = sep;
-          p.resolved = count;
-          p.probability = static_cast<double>(count) / o.trials;
-          std::tie(p.ci95_low, p.ci95_high) = wilson_interval(count, o.trials);
-          c.points.push_back(p);
-        }
-        summary.curves.push_back(std::move(c));
-      }
-    }
     for (const auto& m : summary.methods) {
       const ResolutionCurve* c = summary.curve(cond.name, m, summary.reference_snr_db);
       rc.min_separation_deg.push_back(c ? c->min_separation_deg : -1);

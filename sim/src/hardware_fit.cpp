@@ -77,12 +77,9 @@ cvec fit_channels(const std::vector<cvec>& cells, const std::vector<double>& x_o
   return g;
 }
 
-}  // namespace
-
-HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfig& radar,
-                                const HardwareFitOptions& o) {
-  radar.validate();
-  const DatasetManifest manifest = load_dataset_manifest(dataset_dir);
+// The frames to fit (the dataset's, at most max_frames), after checking the dataset and options.
+std::vector<int> frames_to_fit(const std::string& dataset_dir, const DatasetManifest& manifest, const RadarConfig& radar,
+                               const HardwareFitOptions& o) {
   const RadarConfig& dr = manifest.radar;
   if (dr.num_virtual_channels() != radar.num_virtual_channels() ||
       dr.waveform.chirp_loops_per_frame != radar.waveform.chirp_loops_per_frame ||
@@ -95,143 +92,212 @@ HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfi
   for (const auto& f : manifest.frames) frames.push_back(f.index);
   if (o.max_frames > 0 && static_cast<int>(frames.size()) > o.max_frames) frames.resize(static_cast<std::size_t>(o.max_frames));
   if (frames.empty()) throw Error("fit-hardware: dataset '" + dataset_dir + "' has no frames");
+  return frames;
+}
 
-  RangeDopplerOptions rdo;
-  rdo.range_window = WindowSpec{WindowKind::Hann};
-  rdo.doppler_window = WindowSpec{WindowKind::Hann};
-  rdo.compensate_tdm = false;
-  rdo.threads = o.threads;
-  RangeDopplerProcessor proc(radar, rdo);
-  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
-  const int R = proc.range_bins(), D = proc.doppler_bins();
-  const int d0 = D / 2;
-  const double NL = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame;
-  auto noise_bandwidth = [](const WindowSpec& w, int n) {
-    double acc = 0;
-    for (float v : make_window(w, n)) acc += static_cast<double>(v) * v;
-    return acc / n;
-  };
-  const double enbw_r = noise_bandwidth(rdo.range_window, radar.waveform.samples_per_chirp);
-  const double enbw_d = noise_bandwidth(rdo.doppler_window, radar.waveform.chirp_loops_per_frame);
-  if (o.min_range_bin >= R || o.near_range_bins >= R) throw Error("fit-hardware: range-bin options exceed the radar's range bins");
-  const bool complex_sampling = radar.waveform.sampling == Sampling::Complex;
-  const double code_max = std::pow(2.0, radar.hardware.adc_bits - 1) - 1, code_min = -std::pow(2.0, radar.hardware.adc_bits - 1);
+// Noise bandwidth mean(w^2) of a window of n points.
+double noise_bandwidth(const WindowSpec& w, int n) {
+  double acc = 0;
+  for (float v : make_window(w, n)) acc += static_cast<double>(v) * v;
+  return acc / n;
+}
 
-  HardwareFitSummary s;
-  s.frames = static_cast<int>(frames.size());
-  std::vector<std::vector<double>> floor_per_frame(static_cast<std::size_t>(R));  // median cell power per range bin
-  std::vector<std::vector<double>> near_power;  // per frame: per channel zero-Doppler power in the near bins
-  std::vector<std::vector<cvec>> static_cells(frames.size());
-  std::vector<std::vector<double>> static_scores(frames.size());
-  double sum_sq = 0, peak = 0;
-  std::size_t values = 0, clipped = 0;
+// The shape and scale of what the fit reads: the range-Doppler maps and the ADC codes.
+struct FitSetup {
+  const HardwareFitOptions* o = nullptr;
+  std::size_t C = 0;     // virtual channels
+  int R = 0, D = 0, d0 = 0;  // range bins, Doppler bins, zero-Doppler bin
+  double NL = 0;         // samples per chirp x chirp loops
+  double enbw_r = 0, enbw_d = 0;
+  bool complex_sampling = false;
+  double code_max = 0, code_min = 0;
+  double gain = 0, lsb = 0;  // receiver voltage gain, volts per ADC count
+};
+
+FitSetup fit_setup(const RadarConfig& radar, const RangeDopplerOptions& rdo, const RangeDopplerProcessor& proc,
+                   const HardwareFitOptions& o) {
+  FitSetup fs;
+  fs.o = &o;
+  fs.C = static_cast<std::size_t>(radar.num_virtual_channels());
+  fs.R = proc.range_bins();
+  fs.D = proc.doppler_bins();
+  fs.d0 = fs.D / 2;
+  fs.NL = static_cast<double>(radar.waveform.samples_per_chirp) * radar.waveform.chirp_loops_per_frame;
+  fs.enbw_r = noise_bandwidth(rdo.range_window, radar.waveform.samples_per_chirp);
+  fs.enbw_d = noise_bandwidth(rdo.doppler_window, radar.waveform.chirp_loops_per_frame);
+  if (o.min_range_bin >= fs.R || o.near_range_bins >= fs.R)
+    throw Error("fit-hardware: range-bin options exceed the radar's range bins");
+  fs.complex_sampling = radar.waveform.sampling == Sampling::Complex;
+  fs.code_max = std::pow(2.0, radar.hardware.adc_bits - 1) - 1;
+  fs.code_min = -std::pow(2.0, radar.hardware.adc_bits - 1);
+  fs.gain = std::pow(10.0, radar.hardware.receiver_gain_db / 20.0);
+  fs.lsb = radar.hardware.adc_full_scale_v / std::pow(2.0, radar.hardware.adc_bits - 1);
+  return fs;
+}
+
+// What the fit gathers frame by frame.
+struct FrameStatistics {
+  std::vector<std::vector<double>> floor_per_frame;  // per range bin: median cell power of each frame
+  std::vector<std::vector<double>> near_power;       // per frame: per channel zero-Doppler power in the near bins
+  std::vector<std::vector<cvec>> static_cells;       // per frame: the strongest static cells
+  std::vector<std::vector<double>> static_scores;    // per frame: their power summed over channels
+  double sum_sq = 0, peak = 0;                       // of the raw samples
+  std::size_t values = 0, clipped = 0;               // real values, and those at the ADC's limits
+};
+
+void add_sample_levels(const AdcCube& adc, const FitSetup& fs, FrameStatistics& st) {
+  for (std::size_t i = 0; i < adc.size(); ++i) {
+    const cfloat v = adc.data()[i];
+    st.sum_sq += std::norm(std::complex<double>(v.real(), v.imag()));
+    const double re = v.real(), im = v.imag();
+    st.peak = std::max({st.peak, std::abs(re), std::abs(im)});
+    st.clipped += (re >= fs.code_max || re <= fs.code_min) + (fs.complex_sampling && (im >= fs.code_max || im <= fs.code_min));
+    st.values += fs.complex_sampling ? 2 : 1;
+  }
+}
+
+// Per range bin: the median cell power away from zero Doppler, as the mean of its exponential distribution.
+void add_noise_floor(const RangeDopplerCube& rd, const FitSetup& fs, FrameStatistics& st, std::vector<double>& cellbuf) {
+  for (int r = 0; r < fs.R; ++r) {
+    cellbuf.clear();
+    for (std::size_t c = 0; c < fs.C; ++c)
+      for (int d = 0; d < fs.D; ++d)
+        if (std::abs(d - fs.d0) > fs.o->guard_doppler_bins)
+          cellbuf.push_back(std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d))));
+    st.floor_per_frame[static_cast<std::size_t>(r)].push_back(median_of(cellbuf) / kLn2);
+  }
+}
+
+void add_near_power(const RangeDopplerCube& rd, const FitSetup& fs, FrameStatistics& st) {
+  const int R = fs.R;
+  std::vector<double> near(fs.C, 0.0);
+  for (std::size_t c = 0; c < fs.C; ++c)
+    for (int k = -(fs.o->near_range_bins - 1); k < fs.o->near_range_bins; ++k)
+      near[c] += std::norm(rd(c, static_cast<std::size_t>((k + R) % R), static_cast<std::size_t>(fs.d0)));
+  st.near_power.push_back(near);
+}
+
+// Strongest static cells: local maxima over range of the zero-Doppler power summed over channels.
+void add_static_cells(const RangeDopplerCube& rd, const FitSetup& fs, std::size_t fi, FrameStatistics& st) {
+  const int R = fs.R;
+  const std::size_t C = fs.C, d0 = static_cast<std::size_t>(fs.d0);
+  std::vector<double> score(static_cast<std::size_t>(R), 0.0);
+  for (int r = 0; r < R; ++r)
+    for (std::size_t c = 0; c < C; ++c) score[static_cast<std::size_t>(r)] += std::norm(rd(c, static_cast<std::size_t>(r), d0));
+  std::vector<int> peaks;
+  for (int r = std::max(1, fs.o->min_range_bin); r + 1 < R; ++r)
+    if (score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r - 1)] &&
+        score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r + 1)])
+      peaks.push_back(r);
+  std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)]; });
+  if (static_cast<int>(peaks.size()) > fs.o->strong_cells) peaks.resize(static_cast<std::size_t>(fs.o->strong_cells));
+  for (int r : peaks) {
+    cvec x(C);
+    for (std::size_t c = 0; c < C; ++c) {
+      const cfloat v = rd(c, static_cast<std::size_t>(r), d0);
+      x[c] = {v.real(), v.imag()};
+    }
+    st.static_cells[fi].push_back(x);
+    st.static_scores[fi].push_back(score[static_cast<std::size_t>(r)]);
+  }
+}
+
+FrameStatistics gather_frames(const std::string& dataset_dir, const DatasetManifest& manifest, const std::vector<int>& frames,
+                              const RangeDopplerProcessor& proc, const FitSetup& fs) {
+  FrameStatistics st;
+  st.floor_per_frame.resize(static_cast<std::size_t>(fs.R));
+  st.static_cells.resize(frames.size());
+  st.static_scores.resize(frames.size());
   std::vector<double> cellbuf;
   for (std::size_t fi = 0; fi < frames.size(); ++fi) {
     const AdcCube adc = read_dataset_frame(dataset_dir, manifest, frames[fi]);
-    for (std::size_t i = 0; i < adc.size(); ++i) {
-      const cfloat v = adc.data()[i];
-      sum_sq += std::norm(std::complex<double>(v.real(), v.imag()));
-      const double re = v.real(), im = v.imag();
-      peak = std::max({peak, std::abs(re), std::abs(im)});
-      clipped += (re >= code_max || re <= code_min) + (complex_sampling && (im >= code_max || im <= code_min));
-      values += complex_sampling ? 2 : 1;
-    }
+    add_sample_levels(adc, fs, st);
     const RangeDopplerCube rd = proc.process(adc);
-    for (int r = 0; r < R; ++r) {
-      cellbuf.clear();
-      for (std::size_t c = 0; c < C; ++c)
-        for (int d = 0; d < D; ++d)
-          if (std::abs(d - d0) > o.guard_doppler_bins) cellbuf.push_back(std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d))));
-      floor_per_frame[static_cast<std::size_t>(r)].push_back(median_of(cellbuf) / kLn2);
-    }
-    std::vector<double> near(C, 0.0);
-    for (std::size_t c = 0; c < C; ++c)
-      for (int k = -(o.near_range_bins - 1); k < o.near_range_bins; ++k)
-        near[c] += std::norm(rd(c, static_cast<std::size_t>((k + R) % R), static_cast<std::size_t>(d0)));
-    near_power.push_back(near);
-    // Strongest static cells: local maxima over range of the zero-Doppler power summed over channels.
-    std::vector<double> score(static_cast<std::size_t>(R), 0.0);
-    for (int r = 0; r < R; ++r)
-      for (std::size_t c = 0; c < C; ++c) score[static_cast<std::size_t>(r)] += std::norm(rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d0)));
-    std::vector<int> peaks;
-    for (int r = std::max(1, o.min_range_bin); r + 1 < R; ++r)
-      if (score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r - 1)] &&
-          score[static_cast<std::size_t>(r)] >= score[static_cast<std::size_t>(r + 1)])
-        peaks.push_back(r);
-    std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)]; });
-    if (static_cast<int>(peaks.size()) > o.strong_cells) peaks.resize(static_cast<std::size_t>(o.strong_cells));
-    for (int r : peaks) {
-      cvec x(C);
-      for (std::size_t c = 0; c < C; ++c) {
-        const cfloat v = rd(c, static_cast<std::size_t>(r), static_cast<std::size_t>(d0));
-        x[c] = {v.real(), v.imag()};
-      }
-      static_cells[fi].push_back(x);
-      static_scores[fi].push_back(score[static_cast<std::size_t>(r)]);
-    }
+    add_noise_floor(rd, fs, st, cellbuf);
+    add_near_power(rd, fs, st);
+    add_static_cells(rd, fs, fi, st);
   }
+  return st;
+}
 
-  // Noise floor: per range bin the mean over frames; overall the median over range bins from min_range_bin.
-  std::vector<double> sigma2_vs_range(static_cast<std::size_t>(R));
+// Noise floor: per range bin the mean over frames; overall the median over range bins from min_range_bin.
+// Returns the noise variance per real component (counts^2).
+double fit_noise(const FrameStatistics& st, const FitSetup& fs, const RadarConfig& radar, const std::string& dataset_dir,
+                 HardwareFitSummary& s) {
+  const double NL = fs.NL, enbw_r = fs.enbw_r, enbw_d = fs.enbw_d;
+  std::vector<double> sigma2_vs_range(static_cast<std::size_t>(fs.R));
   // Mean over frames, not median: an upper median of a handful of noisy per-frame estimates is biased high.
-  for (int r = 0; r < R; ++r) {
-    const auto& v = floor_per_frame[static_cast<std::size_t>(r)];
+  for (int r = 0; r < fs.R; ++r) {
+    const auto& v = st.floor_per_frame[static_cast<std::size_t>(r)];
     double mean = 0;
     for (double x : v) mean += x;
     sigma2_vs_range[static_cast<std::size_t>(r)] = mean / static_cast<double>(v.size()) / (2 * NL * enbw_r * enbw_d);
   }
-  std::vector<double> far(sigma2_vs_range.begin() + o.min_range_bin, sigma2_vs_range.end());
+  std::vector<double> far(sigma2_vs_range.begin() + fs.o->min_range_bin, sigma2_vs_range.end());
   const double sigma2 = median_of(far);
   if (!(sigma2 > 0) || !std::isfinite(sigma2))
     throw Error("fit-hardware: dataset '" + dataset_dir + "' shows no noise (all-zero or constant frames?)");
   s.noise_sigma_counts = std::sqrt(sigma2);
   for (double v : sigma2_vs_range) s.noise_floor_vs_range_db.push_back(10 * std::log10(std::max(2 * v, 1e-30)));
-  const double gain = std::pow(10.0, radar.hardware.receiver_gain_db / 20.0);
-  const double lsb = radar.hardware.adc_full_scale_v / std::pow(2.0, radar.hardware.adc_bits - 1);
-  const double sigma_v = s.noise_sigma_counts * lsb / gain;
-  const double bandwidth = complex_sampling ? radar.waveform.sample_rate_hz : 0.5 * radar.waveform.sample_rate_hz;
+  const double sigma_v = s.noise_sigma_counts * fs.lsb / fs.gain;
+  const double bandwidth = fs.complex_sampling ? radar.waveform.sample_rate_hz : 0.5 * radar.waveform.sample_rate_hz;
   s.noise_figure_db = 10 * std::log10(sigma_v * sigma_v / (radar.hardware.system_impedance_ohm * kBoltzmann * kNoiseTemperature * bandwidth));
+  return sigma2;
+}
 
-  const double samples = static_cast<double>(values) / (complex_sampling ? 2.0 : 1.0);
-  s.rms_counts = std::sqrt(sum_sq / samples);
-  s.peak_counts = peak;
-  s.rms_dbfs = 20 * std::log10(std::max(s.rms_counts, 1e-30) / code_max);
-  s.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(values);
+void fit_levels(const FrameStatistics& st, const FitSetup& fs, HardwareFitSummary& s) {
+  const double samples = static_cast<double>(st.values) / (fs.complex_sampling ? 2.0 : 1.0);
+  s.rms_counts = std::sqrt(st.sum_sq / samples);
+  s.peak_counts = st.peak;
+  s.rms_dbfs = 20 * std::log10(std::max(s.rms_counts, 1e-30) / fs.code_max);
+  s.clipped_fraction = static_cast<double>(st.clipped) / static_cast<double>(st.values);
+}
 
-  // Leakage: near-range static power less the noise it holds, as a tone amplitude.
-  const double cell_noise = 2 * sigma2 * NL * enbw_r * enbw_d;
-  const int near_bins = 2 * o.near_range_bins - 1;
+// Leakage: near-range static power less the noise it holds, as a tone amplitude. Returns whether any is left.
+bool fit_leakage(const FrameStatistics& st, const FitSetup& fs, const RadarConfig& radar, double cell_noise,
+                 HardwareFitSummary& s) {
+  const double NL = fs.NL;
+  const int near_bins = 2 * fs.o->near_range_bins - 1;
   double mean_near = 0;
-  for (const auto& fr : near_power)
+  for (const auto& fr : st.near_power)
     for (double p : fr) mean_near += p;
-  mean_near /= static_cast<double>(near_power.size() * C);
-  const double tone_power = (mean_near - near_bins * cell_noise) / (NL * NL * enbw_r);
+  mean_near /= static_cast<double>(st.near_power.size() * fs.C);
+  const double tone_power = (mean_near - near_bins * cell_noise) / (NL * NL * fs.enbw_r);
   s.leakage_over_noise_db = 10 * std::log10(mean_near / near_bins / cell_noise);
   s.leakage_amplitude_counts = tone_power > 0 ? std::sqrt(tone_power) : 0.0;
   const bool leakage = tone_power > 0;
-  s.tx_rx_leakage_db = leakage ? 20 * std::log10(s.leakage_amplitude_counts * lsb / gain / leakage_amplitude_v(radar, 0.0)) : 0.0;
+  s.tx_rx_leakage_db =
+      leakage ? 20 * std::log10(s.leakage_amplitude_counts * fs.lsb / fs.gain / leakage_amplitude_v(radar, 0.0)) : 0.0;
+  return leakage;
+}
 
-  // Channel errors from static cells well above the noise.
+// Channel errors from static cells well above the noise: gains relative to their mean in dB, phases to
+// channel 0.
+void fit_channel_errors(const FrameStatistics& st, const FitSetup& fs, const RadarConfig& radar, double cell_noise,
+                        HardwareFitSummary& s) {
+  const std::size_t C = fs.C;
   std::vector<cvec> cells;
-  for (std::size_t fi = 0; fi < frames.size(); ++fi)
-    for (std::size_t i = 0; i < static_cells[fi].size(); ++i)
-      if (static_scores[fi][i] >= static_cast<double>(C) * cell_noise * std::pow(10.0, kMinCellSnrDb / 10))
-        cells.push_back(static_cells[fi][i]);
+  for (std::size_t fi = 0; fi < st.static_cells.size(); ++fi)
+    for (std::size_t i = 0; i < st.static_cells[fi].size(); ++i)
+      if (st.static_scores[fi][i] >= static_cast<double>(C) * cell_noise * std::pow(10.0, kMinCellSnrDb / 10))
+        cells.push_back(st.static_cells[fi][i]);
   s.channel_cells = static_cast<int>(cells.size());
-  if (!cells.empty()) {
-    const auto va = radar.virtual_array();
-    std::vector<double> xl(C);
-    for (std::size_t c = 0; c < C; ++c) xl[c] = va[c].position_m[0] / radar.wavelength_m();
-    const cvec g = fit_channels(cells, xl, o.iterations);
-    double mean_db = 0;
-    for (const auto& v : g) mean_db += 20 * std::log10(std::abs(v));
-    mean_db /= static_cast<double>(C);
-    for (const auto& v : g) {
-      s.channel_gains_db.push_back(20 * std::log10(std::abs(v)) - mean_db);
-      s.channel_phases_deg.push_back(std::arg(v / g[0]) * 180.0 / kPi);
-    }
+  if (cells.empty()) return;
+  const auto va = radar.virtual_array();
+  std::vector<double> xl(C);
+  for (std::size_t c = 0; c < C; ++c) xl[c] = va[c].position_m[0] / radar.wavelength_m();
+  const cvec g = fit_channels(cells, xl, fs.o->iterations);
+  double mean_db = 0;
+  for (const auto& v : g) mean_db += 20 * std::log10(std::abs(v));
+  mean_db /= static_cast<double>(C);
+  for (const auto& v : g) {
+    s.channel_gains_db.push_back(20 * std::log10(std::abs(v)) - mean_db);
+    s.channel_phases_deg.push_back(std::arg(v / g[0]) * 180.0 / kPi);
   }
+}
 
+// The fit as simulator options.
+void set_fitted_options(HardwareFitSummary& s, bool leakage) {
   s.options.scene_hardware = false;
   HardwareOptions& h = s.options.hardware;
   // A negative fitted figure (the device has more gain than the radar JSON says) cannot be expressed: 0 dB.
@@ -241,6 +307,33 @@ HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfi
   h.channel_errors = false;
   h.channel_gains_db = s.channel_gains_db;
   h.channel_phases_deg = s.channel_phases_deg;
+}
+
+}  // namespace
+
+HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfig& radar,
+                                const HardwareFitOptions& o) {
+  radar.validate();
+  const DatasetManifest manifest = load_dataset_manifest(dataset_dir);
+  const std::vector<int> frames = frames_to_fit(dataset_dir, manifest, radar, o);
+
+  RangeDopplerOptions rdo;
+  rdo.range_window = WindowSpec{WindowKind::Hann};
+  rdo.doppler_window = WindowSpec{WindowKind::Hann};
+  rdo.compensate_tdm = false;
+  rdo.threads = o.threads;
+  RangeDopplerProcessor proc(radar, rdo);
+  const FitSetup fs = fit_setup(radar, rdo, proc, o);
+
+  HardwareFitSummary s;
+  s.frames = static_cast<int>(frames.size());
+  const FrameStatistics st = gather_frames(dataset_dir, manifest, frames, proc, fs);
+  const double sigma2 = fit_noise(st, fs, radar, dataset_dir, s);
+  fit_levels(st, fs, s);
+  const double cell_noise = 2 * sigma2 * fs.NL * fs.enbw_r * fs.enbw_d;
+  const bool leakage = fit_leakage(st, fs, radar, cell_noise, s);
+  fit_channel_errors(st, fs, radar, cell_noise, s);
+  set_fitted_options(s, leakage);
   return s;
 }
 

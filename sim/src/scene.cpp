@@ -368,6 +368,215 @@ NodeMark read_node_mark(const detail::NodeData& nd, int index, const std::string
   return mark;
 }
 
+// The steps of Scene::load, in the order it takes them.
+
+// Radar materials of the file's materials, then the table's default (for primitives without one); returns
+// the default's index.
+int resolve_materials(Scene::Impl& s, const MaterialTable& table, const std::string& path) {
+  for (std::size_t i = 0; i < s.data.materials.size(); ++i)
+    s.materials.push_back(resolve_material(s.data.materials[i], static_cast<int>(i), table, path));
+  s.materials.push_back(*table.find(table.default_material));
+  return static_cast<int>(s.materials.size()) - 1;
+}
+
+void link_parents(Scene::Impl& s) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  s.parent.assign(n, -1);
+  for (int i = 0; i < n; ++i)
+    for (int c : nodes[i].children) s.parent[c] = i;
+}
+
+// Animations: every animation plays from t = 0; a later channel on the same property wins.
+void bind_animations(Scene::Impl& s) {
+  s.node_animation.assign(s.data.nodes.size(), {});
+  for (std::size_t a = 0; a < s.data.animations.size(); ++a) {
+    const auto& anim = s.data.animations[a];
+    for (const auto& ch : anim.channels) {
+      int p = static_cast<int>(ch.property);
+      if (s.node_animation[ch.node].animation[p] >= 0)
+        s.data.warnings.push_back("node " + std::to_string(ch.node) + ": animated by several channels; the last one wins");
+      s.node_animation[ch.node].animation[p] = static_cast<int>(a);
+      s.node_animation[ch.node].sampler[p] = ch.sampler;
+      const auto& times = anim.samplers[ch.sampler].times;
+      if (!times.empty()) s.end_time = std::max(s.end_time, times.back());
+    }
+  }
+}
+
+// A node moves when it is animated itself or lies below an animated node (parents are visited first).
+void mark_moving_nodes(Scene::Impl& s) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  s.moving.assign(n, false);
+  std::vector<int> stack;
+  for (int i = 0; i < n; ++i)
+    if (s.parent[i] < 0) stack.push_back(i);
+  while (!stack.empty()) {
+    int i = stack.back();
+    stack.pop_back();
+    const auto& na = s.node_animation[i];
+    s.moving[i] = (s.parent[i] >= 0 && s.moving[s.parent[i]]) || na.animation[0] >= 0 || na.animation[1] >= 0 ||
+                  na.animation[2] >= 0;
+    for (int c : nodes[i].children) stack.push_back(c);
+  }
+}
+
+void find_radar_and_camera(Scene::Impl& s, const SceneOptions& options, const std::string& path) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  for (int i = 0; i < n; ++i) {
+    if (nodes[i].name == options.radar_node) {
+      if (s.radar_node >= 0) throw Error(path + ": two nodes are named '" + options.radar_node + "' (the radar node must be unique)");
+      s.radar_node = i;
+    }
+    if (!options.camera_node.empty() && nodes[i].name == options.camera_node && s.camera_node < 0) s.camera_node = i;
+  }
+  if (s.radar_node < 0)
+    throw Error(path + ": no node named '" + options.radar_node +
+                "' (the radar: a node looking along its local -Z; name another with --radar-node)");
+}
+
+bool subtree_has_mesh(const std::vector<detail::NodeData>& nodes, int root) {
+  std::vector<int> st{root};
+  while (!st.empty()) {
+    int i = st.back();
+    st.pop_back();
+    if (nodes[i].mesh >= 0) return true;
+    for (int c : nodes[i].children) st.push_back(c);
+  }
+  return false;
+}
+
+// Objects: marked nodes, or each root with geometry when nothing is marked. Returns the object id of every
+// node that is an object itself (0 for the others).
+std::vector<int> create_objects(Scene::Impl& s, const std::vector<NodeMark>& marks, bool any_mark) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  std::vector<int> object_of_node(n, 0);
+  for (int i = 0; i < n; ++i) {
+    bool is_object =
+        any_mark ? marks[i].marked : (s.parent[i] < 0 && i != s.radar_node && i != s.camera_node && subtree_has_mesh(nodes, i));
+    if (!is_object) continue;
+    SceneObject o;
+    o.id = static_cast<int>(s.objects.size()) + 1;
+    o.node = i;
+    o.name = nodes[i].name;
+    o.object_class = any_mark ? marks[i].object_class : "unknown";
+    s.objects.push_back(o);
+    object_of_node[i] = o.id;
+  }
+  return object_of_node;
+}
+
+// Every node belongs to its nearest object ancestor (or itself).
+void assign_node_objects(Scene::Impl& s, const std::vector<int>& object_of_node) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  s.node_object.assign(n, 0);
+  std::vector<int> stack;
+  for (int i = 0; i < n; ++i)
+    if (s.parent[i] < 0) stack.push_back(i);
+  while (!stack.empty()) {
+    int i = stack.back();
+    stack.pop_back();
+    s.node_object[i] = object_of_node[i] ? object_of_node[i] : (s.parent[i] >= 0 ? s.node_object[s.parent[i]] : 0);
+    for (int c : nodes[i].children) stack.push_back(c);
+  }
+}
+
+// The ego: a marked object holding the radar node (or any node marked ego).
+void find_ego(Scene::Impl& s, const std::vector<NodeMark>& marks, bool any_mark) {
+  if (any_mark) s.ego_object = s.node_object[s.radar_node];
+  for (std::size_t i = 0; i < marks.size(); ++i)
+    if (marks[i].ego) s.ego_object = s.node_object[i];
+}
+
+// An object moves when any node of its subtree does.
+void flag_moving_objects(Scene::Impl& s) {
+  const auto& nodes = s.data.nodes;
+  for (SceneObject& o : s.objects) {
+    std::vector<int> st{o.node};
+    while (!st.empty()) {
+      int i = st.back();
+      st.pop_back();
+      if (s.moving[i]) o.moving = true;
+      for (int c : nodes[i].children) st.push_back(c);
+    }
+    if (s.moving[o.node]) o.moving = true;
+  }
+}
+
+// Appends mesh node i's triangles to its group (static: in world coordinates; moving: in the node's frame),
+// growing its object's box in the object node's frame.
+void add_mesh_node(Scene::Impl& s, const detail::FrameTransforms& rest, int i, int default_material) {
+  const auto& nodes = s.data.nodes;
+  const int object = s.node_object[i];
+  const bool moves = s.moving[i];
+  if (moves) {
+    s.groups.emplace_back();
+    s.groups.back().node = i;
+  }
+  detail::GeometryGroup& g = moves ? s.groups.back() : s.groups.front();
+  const Affine& w = rest.world[i];
+  const Affine to_object = object ? inverse(rest.world[s.objects[object - 1].node]) * w : Affine{};
+  for (const auto& prim : s.data.meshes[nodes[i].mesh].primitives) {
+    const std::uint32_t first = static_cast<std::uint32_t>(g.vertices.size() / 3);
+    const std::size_t nv = prim.positions.size() / 3;
+    for (std::size_t v = 0; v < nv; ++v) {
+      V3 p(prim.positions[3 * v], prim.positions[3 * v + 1], prim.positions[3 * v + 2]);
+      V3 q = moves ? p : w.point(p);
+      g.vertices.insert(g.vertices.end(), {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z)});
+      if (object) {
+        V3 o = to_object.point(p);
+        auto& box = s.object_box[object - 1];
+        box[0] = V3(std::min(box[0].x, o.x), std::min(box[0].y, o.y), std::min(box[0].z, o.z));
+        box[1] = V3(std::max(box[1].x, o.x), std::max(box[1].y, o.y), std::max(box[1].z, o.z));
+      }
+    }
+    const int mat = prim.material >= 0 ? prim.material : default_material;
+    for (std::size_t k = 0; k + 2 < prim.indices.size(); k += 3) {
+      // Degenerate triangles have no surface and would give a zero normal.
+      const float* a = prim.positions.data() + 3 * prim.indices[k];
+      const float* b = prim.positions.data() + 3 * prim.indices[k + 1];
+      const float* c = prim.positions.data() + 3 * prim.indices[k + 2];
+      V3 e1(b[0] - a[0], b[1] - a[1], b[2] - a[2]), e2(c[0] - a[0], c[1] - a[1], c[2] - a[2]);
+      if (detail::norm(detail::cross(e1, e2)) <= 0.0) continue;
+      for (int j = 0; j < 3; ++j) g.indices.push_back(first + prim.indices[k + j]);
+      g.triangle_material.push_back(mat);
+      g.triangle_object.push_back(object);
+      g.triangle_gltf_material.push_back(prim.material);
+      if (object) s.objects[object - 1].triangles++;
+    }
+  }
+}
+
+// Geometry: static mesh nodes flattened into group 0 in world coordinates; each moving mesh node its own
+// group in its own frame. The ego's meshes are left out.
+void build_geometry(Scene::Impl& s, int default_material) {
+  const auto& nodes = s.data.nodes;
+  const int n = static_cast<int>(nodes.size());
+  detail::FrameTransforms rest = s.evaluate(0.0);
+  s.groups.emplace_back();
+  s.object_box.assign(s.objects.size(), {V3(1e300, 1e300, 1e300), V3(-1e300, -1e300, -1e300)});
+  for (int i = 0; i < n; ++i) {
+    if (nodes[i].mesh < 0) continue;
+    const int object = s.node_object[i];
+    if (object != 0 && object == s.ego_object) continue;
+    add_mesh_node(s, rest, i, default_material);
+  }
+  for (std::size_t k = 0; k < s.objects.size(); ++k)
+    if (s.objects[k].triangles == 0) s.object_box[k] = {V3(0, 0, 0), V3(0, 0, 0)};
+}
+
+// asset.extras.r2s2.hardware, passed on verbatim.
+void read_scene_hardware(Scene::Impl& s, const std::string& path) {
+  if (s.data.asset_extras_json.empty()) return;
+  json extras = r2s2::detail::parse_json(s.data.asset_extras_json, path + ": asset extras");
+  if (extras.is_object() && extras.contains("r2s2") && extras["r2s2"].is_object() && extras["r2s2"].contains("hardware"))
+    s.scene_hardware_json = extras["r2s2"]["hardware"].dump();
+}
+
 }  // namespace
 
 Scene::Scene() : impl_(std::make_unique<Impl>()) {}
@@ -384,169 +593,24 @@ Scene Scene::load(const std::string& path, const SceneOptions& options) {
   const int n = static_cast<int>(nodes.size());
 
   MaterialTable table = options.materials_path.empty() ? default_material_table() : load_material_table(options.materials_path);
-  for (std::size_t i = 0; i < s.data.materials.size(); ++i)
-    s.materials.push_back(resolve_material(s.data.materials[i], static_cast<int>(i), table, path));
-  s.materials.push_back(*table.find(table.default_material));
-  const int default_material = static_cast<int>(s.materials.size()) - 1;
+  const int default_material = resolve_materials(s, table, path);
+  link_parents(s);
+  bind_animations(s);
+  mark_moving_nodes(s);
+  find_radar_and_camera(s, options, path);
 
-  s.parent.assign(n, -1);
-  for (int i = 0; i < n; ++i)
-    for (int c : nodes[i].children) s.parent[c] = i;
-
-  // Animations: every animation plays from t = 0; a later channel on the same property wins.
-  s.node_animation.assign(n, {});
-  for (std::size_t a = 0; a < s.data.animations.size(); ++a) {
-    const auto& anim = s.data.animations[a];
-    for (const auto& ch : anim.channels) {
-      int p = static_cast<int>(ch.property);
-      if (s.node_animation[ch.node].animation[p] >= 0)
-        s.data.warnings.push_back("node " + std::to_string(ch.node) + ": animated by several channels; the last one wins");
-      s.node_animation[ch.node].animation[p] = static_cast<int>(a);
-      s.node_animation[ch.node].sampler[p] = ch.sampler;
-      const auto& times = anim.samplers[ch.sampler].times;
-      if (!times.empty()) s.end_time = std::max(s.end_time, times.back());
-    }
-  }
-  s.moving.assign(n, false);
-  {
-    std::vector<int> stack;
-    for (int i = 0; i < n; ++i)
-      if (s.parent[i] < 0) stack.push_back(i);
-    while (!stack.empty()) {
-      int i = stack.back();
-      stack.pop_back();
-      const auto& na = s.node_animation[i];
-      s.moving[i] = (s.parent[i] >= 0 && s.moving[s.parent[i]]) || na.animation[0] >= 0 || na.animation[1] >= 0 ||
-                    na.animation[2] >= 0;
-      for (int c : nodes[i].children) stack.push_back(c);
-    }
-  }
-
-  for (int i = 0; i < n; ++i) {
-    if (nodes[i].name == options.radar_node) {
-      if (s.radar_node >= 0) throw Error(path + ": two nodes are named '" + options.radar_node + "' (the radar node must be unique)");
-      s.radar_node = i;
-    }
-    if (!options.camera_node.empty() && nodes[i].name == options.camera_node && s.camera_node < 0) s.camera_node = i;
-  }
-  if (s.radar_node < 0)
-    throw Error(path + ": no node named '" + options.radar_node +
-                "' (the radar: a node looking along its local -Z; name another with --radar-node)");
-
-  // Objects: marked nodes, or each root with geometry when nothing is marked.
   std::vector<NodeMark> marks(n);
   bool any_mark = false;
   for (int i = 0; i < n; ++i) {
     marks[i] = read_node_mark(nodes[i], i, path);
     any_mark = any_mark || marks[i].marked;
   }
-  auto subtree_has_mesh = [&](int root) {
-    std::vector<int> st{root};
-    while (!st.empty()) {
-      int i = st.back();
-      st.pop_back();
-      if (nodes[i].mesh >= 0) return true;
-      for (int c : nodes[i].children) st.push_back(c);
-    }
-    return false;
-  };
-  std::vector<int> object_of_node(n, 0);
-  for (int i = 0; i < n; ++i) {
-    bool is_object = any_mark ? marks[i].marked : (s.parent[i] < 0 && i != s.radar_node && i != s.camera_node && subtree_has_mesh(i));
-    if (!is_object) continue;
-    SceneObject o;
-    o.id = static_cast<int>(s.objects.size()) + 1;
-    o.node = i;
-    o.name = nodes[i].name;
-    o.object_class = any_mark ? marks[i].object_class : "unknown";
-    s.objects.push_back(o);
-    object_of_node[i] = o.id;
-  }
-  // Every node belongs to its nearest object ancestor (or itself).
-  s.node_object.assign(n, 0);
-  {
-    std::vector<int> stack;
-    for (int i = 0; i < n; ++i)
-      if (s.parent[i] < 0) stack.push_back(i);
-    while (!stack.empty()) {
-      int i = stack.back();
-      stack.pop_back();
-      s.node_object[i] = object_of_node[i] ? object_of_node[i] : (s.parent[i] >= 0 ? s.node_object[s.parent[i]] : 0);
-      for (int c : nodes[i].children) stack.push_back(c);
-    }
-  }
-  // The ego: a marked object holding the radar node (or any node marked ego).
-  if (any_mark) s.ego_object = s.node_object[s.radar_node];
-  for (int i = 0; i < n; ++i)
-    if (marks[i].ego) s.ego_object = s.node_object[i];
+  assign_node_objects(s, create_objects(s, marks, any_mark));
+  find_ego(s, marks, any_mark);
+  flag_moving_objects(s);
 
-  for (SceneObject& o : s.objects) {
-    std::vector<int> st{o.node};
-    while (!st.empty()) {
-      int i = st.back();
-      st.pop_back();
-      if (s.moving[i]) o.moving = true;
-      for (int c : nodes[i].children) st.push_back(c);
-    }
-    if (s.moving[o.node]) o.moving = true;
-  }
-
-  // Geometry: static mesh nodes flattened into group 0 in world coordinates; each moving mesh node its own
-  // group in its own frame.
-  detail::FrameTransforms rest = s.evaluate(0.0);
-  s.groups.emplace_back();
-  s.object_box.assign(s.objects.size(), {V3(1e300, 1e300, 1e300), V3(-1e300, -1e300, -1e300)});
-  for (int i = 0; i < n; ++i) {
-    if (nodes[i].mesh < 0) continue;
-    const int object = s.node_object[i];
-    if (object != 0 && object == s.ego_object) continue;
-    const bool moves = s.moving[i];
-    if (moves) {
-      s.groups.emplace_back();
-      s.groups.back().node = i;
-    }
-    detail::GeometryGroup& g = moves ? s.groups.back() : s.groups.front();
-    const Affine& w = rest.world[i];
-    const Affine to_object = object ? inverse(rest.world[s.objects[object - 1].node]) * w : Affine{};
-    for (const auto& prim : s.data.meshes[nodes[i].mesh].primitives) {
-      const std::uint32_t first = static_cast<std::uint32_t>(g.vertices.size() / 3);
-      const std::size_t nv = prim.positions.size() / 3;
-      for (std::size_t v = 0; v < nv; ++v) {
-        V3 p(prim.positions[3 * v], prim.positions[3 * v + 1], prim.positions[3 * v + 2]);
-        V3 q = moves ? p : w.point(p);
-        g.vertices.insert(g.vertices.end(), {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z)});
-        if (object) {
-          V3 o = to_object.point(p);
-          auto& box = s.object_box[object - 1];
-          box[0] = V3(std::min(box[0].x, o.x), std::min(box[0].y, o.y), std::min(box[0].z, o.z));
-          box[1] = V3(std::max(box[1].x, o.x), std::max(box[1].y, o.y), std::max(box[1].z, o.z));
-        }
-      }
-      const int mat = prim.material >= 0 ? prim.material : default_material;
-      for (std::size_t k = 0; k + 2 < prim.indices.size(); k += 3) {
-        // Degenerate triangles have no surface and would give a zero normal.
-        const float* a = prim.positions.data() + 3 * prim.indices[k];
-        const float* b = prim.positions.data() + 3 * prim.indices[k + 1];
-        const float* c = prim.positions.data() + 3 * prim.indices[k + 2];
-        V3 e1(b[0] - a[0], b[1] - a[1], b[2] - a[2]), e2(c[0] - a[0], c[1] - a[1], c[2] - a[2]);
-        if (detail::norm(detail::cross(e1, e2)) <= 0.0) continue;
-        for (int j = 0; j < 3; ++j) g.indices.push_back(first + prim.indices[k + j]);
-        g.triangle_material.push_back(mat);
-        g.triangle_object.push_back(object);
-        g.triangle_gltf_material.push_back(prim.material);
-        if (object) s.objects[object - 1].triangles++;
-      }
-    }
-  }
-  for (std::size_t k = 0; k < s.objects.size(); ++k)
-    if (s.objects[k].triangles == 0) s.object_box[k] = {V3(0, 0, 0), V3(0, 0, 0)};
-
-  // asset.extras.r2s2.hardware, passed on verbatim.
-  if (!s.data.asset_extras_json.empty()) {
-    json extras = r2s2::detail::parse_json(s.data.asset_extras_json, path + ": asset extras");
-    if (extras.is_object() && extras.contains("r2s2") && extras["r2s2"].is_object() && extras["r2s2"].contains("hardware"))
-      s.scene_hardware_json = extras["r2s2"]["hardware"].dump();
-  }
+  build_geometry(s, default_material);
+  read_scene_hardware(s, path);
   return scene;
 }
 
