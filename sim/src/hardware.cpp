@@ -98,8 +98,9 @@ double leakage_amplitude_v(const RadarConfig& radar, double tx_rx_leakage_db) {
   return std::sqrt(2 * radar.hardware.system_impedance_ohm * p_ref * std::pow(10.0, tx_rx_leakage_db / 10.0));
 }
 
-void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptions& o, std::uint64_t frame_seed,
-                    std::uint64_t device_seed, double strongest_path_length_m, int threads) {
+namespace {
+
+void check_hardware_inputs(const AdcCube& cube, const RadarConfig& radar, const HardwareOptions& o) {
   const Waveform& w = radar.waveform;
   const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels()), L = static_cast<std::size_t>(w.chirp_loops_per_frame),
                     N = static_cast<std::size_t>(w.samples_per_chirp);
@@ -118,6 +119,78 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
     for (double v : *list)
       if (!std::isfinite(v)) throw Error("hardware: channel_gains_db/channel_phases_deg hold a non-finite value");
   }
+}
+
+// Phase noise: range-correlated difference phi(t) - phi(t - tau) for the strongest path's delay, with phi a
+// random walk whose 1/f^2 spectrum passes through the given level at 1 MHz. (fired chirp, sample) phases in
+// rad; empty when phase noise is off or there is no path.
+std::vector<float> phase_noise_samples(const RadarConfig& radar, const HardwareOptions& o, std::uint64_t frame_seed,
+                                       double strongest_path_length_m, int threads) {
+  const Waveform& w = radar.waveform;
+  const std::size_t L = static_cast<std::size_t>(w.chirp_loops_per_frame), N = static_cast<std::size_t>(w.samples_per_chirp);
+  const double tau_pn = strongest_path_length_m / kSpeedOfLight;
+  const double diffusion = kTwoPi * kTwoPi * kPhaseNoiseOffset_hz * kPhaseNoiseOffset_hz *
+                           std::pow(10.0, o.phase_noise_dbc_per_hz / 10.0);  // 4 pi^2 f^2 L(f), rad^2/s
+  const std::size_t fired = L * static_cast<std::size_t>(radar.num_tx_in_order());
+  std::vector<float> pn;
+  if (!o.phase_noise || !(tau_pn > 0)) return pn;
+  pn.assign(fired * N, 0.0f);
+  const double dt = 1.0 / w.sample_rate_hz;
+  parallel_for(fired, threads, [&](std::size_t q0, std::size_t q1) {
+    for (std::size_t q = q0; q < q1; ++q) {
+      Gaussian gauss(frame_seed, q, kPhaseNoise);
+      float* row = pn.data() + q * N;
+      if (tau_pn <= dt) {
+        // Windows (t - tau, t] of successive samples do not overlap: independent increments.
+        const double s = std::sqrt(diffusion * tau_pn);
+        for (std::size_t n = 0; n < N; ++n) row[n] = static_cast<float>(s * gauss.next());
+      } else {
+        // Overlapping windows: sum increments on a grid of dt / 4 over a window of r steps.
+        const std::size_t sub = 4;
+        const double step = dt / sub;
+        const std::size_t r = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(tau_pn / step)));
+        const double s = std::sqrt(diffusion * step);
+        std::vector<double> prefix(N * sub + r + 1, 0.0);
+        for (std::size_t j = 1; j < prefix.size(); ++j) prefix[j] = prefix[j - 1] + s * gauss.next();
+        for (std::size_t n = 0; n < N; ++n) row[n] = static_cast<float>(prefix[n * sub + r] - prefix[n * sub]);
+      }
+    }
+  });
+  return pn;
+}
+
+// Phase noise rotates the analytic signal; a real cube gets its imaginary part back from a Hilbert transform
+// of each chirp (an FFT with the negative frequencies removed).
+void restore_analytic_signal(AdcCube& cube, int threads) {
+  const std::size_t C = cube.dim(0), L = cube.dim(1), N = cube.dim(2);
+  parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
+    // 64-byte aligned like the cube rows, so FFTW always takes the same (aligned) plan: bit-identical results.
+    std::vector<cfloat, AlignedAllocator<cfloat>> spec(N);
+    FftLayout lay;
+    lay.n = static_cast<int>(N);
+    lay.howmany = 1;
+    lay.in_dist = lay.out_dist = static_cast<int>(N);
+    for (std::size_t ch = c0; ch < c1; ++ch)
+      for (std::size_t l = 0; l < L; ++l) {
+        cfloat* row = cube.row(ch, l);
+        for (std::size_t n = 0; n < N; ++n) row[n] = cfloat(row[n].real(), 0.0f);
+        fft_c2c(row, spec.data(), lay);
+        const float scale = 1.0f / static_cast<float>(N);
+        for (std::size_t k = 0; k < N; ++k) {
+          const float f = (k == 0 || 2 * k == N) ? 1.0f : (2 * k < N ? 2.0f : 0.0f);
+          spec[k] *= f * scale;
+        }
+        fft_c2c(spec.data(), row, lay, true);
+      }
+  });
+}
+
+// Per channel and sample: device gain and phase, Tx-Rx leakage, phase noise, thermal noise, receiver gain,
+// I/Q imbalance, DC offset and quantisation, in that order.
+void receiver_chain(AdcCube& cube, const RadarConfig& radar, const HardwareOptions& o, const std::vector<float>& pn,
+                    std::uint64_t frame_seed, std::uint64_t device_seed, int threads) {
+  const Waveform& w = radar.waveform;
+  const std::size_t C = cube.dim(0), L = cube.dim(1), N = cube.dim(2);
   const bool complex_sampling = w.sampling == Sampling::Complex;
   const double nf = o.noise_figure_db >= 0 ? o.noise_figure_db : radar.hardware.noise_figure_db;
   const double sigma = thermal_noise_sigma_v(radar, nf);
@@ -126,68 +199,9 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
   const double code_max = std::pow(2.0, radar.hardware.adc_bits - 1) - 1, code_min = -std::pow(2.0, radar.hardware.adc_bits - 1);
   const double deg = kTwoPi / 360.0;
   const auto va = radar.virtual_array();
-
   // Leakage amplitude: the echo power of a 0 dBsm target at 1 m, scaled.
   const double leak_amp = leakage_amplitude_v(radar, o.tx_rx_leakage_db);
   const double leak_tau = o.leakage_length_m / kSpeedOfLight;
-
-  // Phase noise: range-correlated difference phi(t) - phi(t - tau) for the strongest path's delay, with
-  // phi a random walk whose 1/f^2 spectrum passes through the given level at 1 MHz.
-  const double tau_pn = strongest_path_length_m / kSpeedOfLight;
-  const double diffusion = kTwoPi * kTwoPi * kPhaseNoiseOffset_hz * kPhaseNoiseOffset_hz *
-                           std::pow(10.0, o.phase_noise_dbc_per_hz / 10.0);  // 4 pi^2 f^2 L(f), rad^2/s
-  const std::size_t fired = L * static_cast<std::size_t>(radar.num_tx_in_order());
-  std::vector<float> pn;  // (fired chirp, sample) phase in rad
-  if (o.phase_noise && tau_pn > 0) {
-    pn.assign(fired * N, 0.0f);
-    const double dt = 1.0 / w.sample_rate_hz;
-    parallel_for(fired, threads, [&](std::size_t q0, std::size_t q1) {
-      for (std::size_t q = q0; q < q1; ++q) {
-        Gaussian gauss(frame_seed, q, kPhaseNoise);
-        float* row = pn.data() + q * N;
-        if (tau_pn <= dt) {
-          // Windows (t - tau, t] of successive samples do not overlap: independent increments.
-          const double s = std::sqrt(diffusion * tau_pn);
-          for (std::size_t n = 0; n < N; ++n) row[n] = static_cast<float>(s * gauss.next());
-        } else {
-          // Overlapping windows: sum increments on a grid of dt / 4 over a window of r steps.
-          const std::size_t sub = 4;
-          const double step = dt / sub;
-          const std::size_t r = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(tau_pn / step)));
-          const double s = std::sqrt(diffusion * step);
-          std::vector<double> prefix(N * sub + r + 1, 0.0);
-          for (std::size_t j = 1; j < prefix.size(); ++j) prefix[j] = prefix[j - 1] + s * gauss.next();
-          for (std::size_t n = 0; n < N; ++n) row[n] = static_cast<float>(prefix[n * sub + r] - prefix[n * sub]);
-        }
-      }
-    });
-  }
-
-  // Phase noise rotates the analytic signal; a real cube gets its imaginary part back from a Hilbert
-  // transform of each chirp (an FFT with the negative frequencies removed).
-  if (!pn.empty() && !complex_sampling) {
-    parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
-      // 64-byte aligned like the cube rows, so FFTW always takes the same (aligned) plan: bit-identical results.
-      std::vector<cfloat, AlignedAllocator<cfloat>> spec(N);
-      FftLayout lay;
-      lay.n = static_cast<int>(N);
-      lay.howmany = 1;
-      lay.in_dist = lay.out_dist = static_cast<int>(N);
-      for (std::size_t ch = c0; ch < c1; ++ch)
-        for (std::size_t l = 0; l < L; ++l) {
-          cfloat* row = cube.row(ch, l);
-          for (std::size_t n = 0; n < N; ++n) row[n] = cfloat(row[n].real(), 0.0f);
-          fft_c2c(row, spec.data(), lay);
-          const float scale = 1.0f / static_cast<float>(N);
-          for (std::size_t k = 0; k < N; ++k) {
-            const float f = (k == 0 || 2 * k == N) ? 1.0f : (2 * k < N ? 2.0f : 0.0f);
-            spec[k] *= f * scale;
-          }
-          fft_c2c(spec.data(), row, lay, true);
-        }
-    });
-  }
-
   const double iq_g = std::pow(10.0, o.iq_gain_imbalance_db / 20.0), iq_phi = o.iq_phase_imbalance_deg * deg;
   const DeviceDraw device = resolve_device(radar, o, device_seed);
   parallel_for(C, threads, [&](std::size_t c0, std::size_t c1) {
@@ -239,6 +253,16 @@ void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
       }
     }
   });
+}
+
+}  // namespace
+
+void apply_hardware(AdcCube& cube, const RadarConfig& radar, const HardwareOptions& o, std::uint64_t frame_seed,
+                    std::uint64_t device_seed, double strongest_path_length_m, int threads) {
+  check_hardware_inputs(cube, radar, o);
+  const std::vector<float> pn = phase_noise_samples(radar, o, frame_seed, strongest_path_length_m, threads);
+  if (!pn.empty() && radar.waveform.sampling != Sampling::Complex) restore_analytic_signal(cube, threads);
+  receiver_chain(cube, radar, o, pn, frame_seed, device_seed, threads);
 }
 
 }  // namespace r2s2::sim
