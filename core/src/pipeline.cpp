@@ -61,10 +61,10 @@ ProcessedFrame FrameProcessor::process(const AdcCube& adc) const {
   for (std::size_t a : keep) f.azimuth_axis_rad.push_back(axis[a]);
   const BeamformerKind kind = options_.beamformer;
   const BeamformOptions bf = options_.beamform;
-  const RadarConfig& cfg = config_;
+  const RadarConfig& radar = config_;
   const int max_targets = options_.detection.max_targets_per_cell;
-  AngleEstimator estimator = [&cfg, kind, bf, max_targets](const std::vector<cfloat>& cell) {
-    return estimate_azimuths(cell, cfg, kind, bf, max_targets);
+  AngleEstimator estimator = [&radar, kind, bf, max_targets](const std::vector<cfloat>& cell) {
+    return estimate_azimuths(cell, radar, kind, bf, max_targets);
   };
   f.detections = detect_targets(f.range_doppler, config_, estimator, options_.detection);
   if (f.tdm.applied) apply_tdm_velocities(f.detections, f.tdm.hypothesis, config_);
@@ -72,25 +72,25 @@ ProcessedFrame FrameProcessor::process(const AdcCube& adc) const {
   return f;
 }
 
-void write_processed_frame(const std::string& dir, const ProcessedFrame& f, const RadarConfig& cfg) {
+void write_processed_frame(const std::string& dir, const ProcessedFrame& f, const RadarConfig& radar) {
   make_directories(dir);
   write_cube_npy(dir + "/rd.npy", f.range_doppler);
   write_text_atomic(dir + "/detections.json", detections_to_json(f.detections));
 
-  const double vmax = cfg.max_velocity_mps(), vres = cfg.velocity_resolution_mps();
+  const double vmax = radar.max_velocity_mps(), vres = radar.velocity_resolution_mps();
   const std::size_t nr = f.range_doppler_power.rows(), nd = f.range_doppler_power.cols();
   // Heat maps draw row 0 at the top: flip range so far range is up.
   Array2<float> rd_img(nr, nd);
   for (std::size_t r = 0; r < nr; ++r)
     for (std::size_t d = 0; d < nd; ++d) rd_img(nr - 1 - r, d) = f.range_doppler_power(r, d);
   HeatmapOptions rd_opt;
-  rd_opt.title = "range-Doppler (" + cfg.name + ")";
+  rd_opt.title = "range-Doppler (" + radar.name + ")";
   rd_opt.x_label = "radial velocity (m/s)";
   rd_opt.y_label = "range (m)";
   rd_opt.x_min = -vmax;
   rd_opt.x_max = -vmax + vres * static_cast<double>(nd);
   rd_opt.y_min = 0;
-  rd_opt.y_max = cfg.range_resolution_m() * static_cast<double>(nr);
+  rd_opt.y_max = radar.range_resolution_m() * static_cast<double>(nr);
   rd_opt.max_db = robust_top_db(rd_img);
   rd_opt.target_width = std::max<int>(kMinPlotWidth, static_cast<int>(2 * nd));
   rd_opt.target_height = std::min<int>(800, std::max<int>(360, static_cast<int>(2 * nr)));
@@ -101,7 +101,7 @@ void write_processed_frame(const std::string& dir, const ProcessedFrame& f, cons
   for (std::size_t r = 0; r < nr; ++r)
     for (std::size_t a = 0; a < na; ++a) ra_img(nr - 1 - r, a) = f.range_azimuth(r, a);
   HeatmapOptions ra_opt = rd_opt;
-  ra_opt.title = "range-azimuth (" + cfg.name + ")";
+  ra_opt.title = "range-azimuth (" + radar.name + ")";
   ra_opt.x_label = "azimuth (deg)";
   ra_opt.x_min = f.azimuth_axis_rad.empty() ? -90 : f.azimuth_axis_rad.front() * kRadToDeg;
   ra_opt.x_max = f.azimuth_axis_rad.empty() ? 90 : f.azimuth_axis_rad.back() * kRadToDeg;
@@ -110,7 +110,7 @@ void write_processed_frame(const std::string& dir, const ProcessedFrame& f, cons
   write_png(dir + "/range_azimuth.png", render_heatmap(ra_img, ra_opt));
 
   HeatmapOptions bev_opt;
-  bev_opt.title = "bird's-eye view (" + cfg.name + ")";
+  bev_opt.title = "bird's-eye view (" + radar.name + ")";
   bev_opt.x_label = "x (m)";
   bev_opt.y_label = "y (m)";
   bev_opt.x_min = f.bev.x_min_m;

@@ -12,9 +12,9 @@ namespace r2s2 {
 namespace {
 }
 
-AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatterer>& targets,
+AdcCube point_target_cube(const RadarConfig& radar, const std::vector<PointScatterer>& targets,
                           const PointTargetCubeOptions& options) {
-  cfg.validate();
+  radar.validate();
   for (std::size_t i = 0; i < targets.size(); ++i) {
     const PointScatterer& t = targets[i];
     if (!std::isfinite(t.range_m) || !std::isfinite(t.velocity_mps) || !std::isfinite(t.azimuth_rad) ||
@@ -22,15 +22,15 @@ AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatter
       throw Error("point targets: target " + std::to_string(i) + " has a non-finite parameter");
   }
   if (!(options.noise_power >= 0.0)) throw Error("point targets: noise_power must be non-negative");
-  const auto va = cfg.virtual_array();
-  const auto& w = cfg.waveform;
+  const auto va = radar.virtual_array();
+  const auto& w = radar.waveform;
   const bool real = w.sampling == Sampling::Real;
   AdcCube cube(va.size(), w.chirp_loops_per_frame, w.samples_per_chirp);
   const std::size_t rows = va.size() * static_cast<std::size_t>(w.chirp_loops_per_frame);
   parallel_for(rows, options.threads, [&](std::size_t r0, std::size_t r1) {
     for (std::size_t row = r0; row < r1; ++row) {
       const std::size_t ch = row / w.chirp_loops_per_frame, loop = row % w.chirp_loops_per_frame;
-      const double t_chirp = static_cast<double>(loop) * cfg.loop_period_s() + va[ch].tdm_slot * cfg.chirp_period_s();
+      const double t_chirp = static_cast<double>(loop) * radar.loop_period_s() + va[ch].tdm_slot * radar.chirp_period_s();
       cfloat* out = cube.row(ch, loop);
       for (const PointScatterer& t : targets) {
         const double ux = std::sin(t.azimuth_rad) * std::cos(t.elevation_rad), uy = std::sin(t.elevation_rad),
@@ -58,8 +58,8 @@ AdcCube point_target_cube(const RadarConfig& cfg, const std::vector<PointScatter
   return cube;
 }
 
-std::vector<PointScatterer> demo_point_targets(const RadarConfig& cfg) {
-  const double rmax = cfg.max_range_m(), vmax = cfg.max_velocity_mps();
+std::vector<PointScatterer> demo_point_targets(const RadarConfig& radar) {
+  const double rmax = radar.max_range_m(), vmax = radar.max_velocity_mps();
   const double deg = kPi / 180.0;
   // (range fraction, velocity fraction, azimuth deg, amplitude)
   const double table[][4] = {{0.15, 0.0, 0.0, 1.0},   {0.3, -0.4, -20.0, 0.5}, {0.45, 0.25, 15.0, 0.7},
