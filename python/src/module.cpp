@@ -6,7 +6,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -16,6 +19,9 @@
 #include "r2s2/core/array.h"
 #include "r2s2/core/baselines.h"
 #include "r2s2/core/beamform.h"
+#include "r2s2/core/bev.h"
+#include "r2s2/core/capture.h"
+#include "r2s2/core/ti_import.h"
 #include "r2s2/core/cfar.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
@@ -25,6 +31,7 @@
 #include "r2s2/core/radar_config.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/core/window.h"
+#include "r2s2/train/reconstructor.h"
 
 namespace py = pybind11;
 
@@ -270,6 +277,32 @@ void bind_chain(py::module_& m) {
       "Range-azimuth power map (range bin, azimuth bin) summed over Doppler, and the azimuth of each column in rad "
       "(NaN where an FFT bin is no direction). beamformer: fft, bartlett, capon, music or esprit.");
   m.def(
+      "birds_eye",
+      [](const py::handle& ra, const RadarConfig& radar, const std::vector<double>& azimuth_rad, double pixel_m) {
+        const Array2<float> map = to_map(ra, "ra", "(range bin, azimuth bin)");
+        if (azimuth_rad.size() != map.cols())
+          throw py::value_error("azimuth_rad: expected " + std::to_string(map.cols()) + " values (one per column of ra), got " +
+                                std::to_string(azimuth_rad.size()));
+        // Columns whose FFT bin is no direction (NaN azimuth) are dropped.
+        std::vector<std::size_t> keep;
+        std::vector<double> az;
+        for (std::size_t j = 0; j < azimuth_rad.size(); ++j)
+          if (std::isfinite(azimuth_rad[j])) keep.push_back(j), az.push_back(azimuth_rad[j]);
+        RangeAzimuthMap used(map.rows(), keep.size());
+        for (std::size_t r = 0; r < map.rows(); ++r)
+          for (std::size_t k = 0; k < keep.size(); ++k) used(r, k) = map(r, keep[k]);
+        BevOptions o;
+        o.pixel_m = pixel_m;
+        o.fill = std::numeric_limits<float>::quiet_NaN();
+        BevImage img = polar_to_cartesian(used, radar.range_resolution_m(), az, o);
+        const py::tuple extent = py::make_tuple(img.x_min_m, img.x_max_m, img.y_min_m, img.y_max_m);
+        return py::make_tuple(to_numpy(std::move(img.image)), extent);
+      },
+      py::arg("ra"), py::arg("radar"), py::arg("azimuth_rad"), py::arg("pixel_m") = 0.0,
+      "Bird's-eye view of a range-azimuth power map (range_azimuth_map's output): a Cartesian image, row 0 the "
+      "farthest, NaN outside the covered sector, and its extent (x_min, x_max, y_min, y_max) in m, as "
+      "matplotlib's imshow takes it.");
+  m.def(
       "estimate_azimuths",
       [](const std::vector<std::complex<float>>& cell, const RadarConfig& radar, const std::string& beamformer,
          int max_targets) {
@@ -439,6 +472,110 @@ void bind_dataset(py::module_& m) {
       "group and time_s; provenance is a JSON object text.");
 }
 
+void bind_capture(py::module_& m) {
+  py::class_<CaptureDescription>(m, "CaptureDescription",
+                                 "A TI DCA1000 recording: sample format, files and sub-frames (docs/capture.md).")
+      .def_static("load", &load_capture_description, py::arg("path"))
+      .def_readonly("name", &CaptureDescription::name)
+      .def_readonly("device", &CaptureDescription::device)
+      .def_property_readonly("subframes",
+                             [](const CaptureDescription& c) {
+                               std::vector<std::string> names;
+                               for (const auto& s : c.subframes) names.push_back(s.name);
+                               return names;
+                             })
+      .def("radar", [](const CaptureDescription& c, const std::string& subframe) {
+             return c.subframes[c.find_subframe(subframe)].radar;
+           },
+           py::arg("subframe") = "", "The radar of a sub-frame (empty: the default or only one).")
+      .def("to_json", [](const CaptureDescription& c) { return capture_description_to_json(c); });
+  m.def(
+      "read_capture_frame",
+      [](const CaptureDescription& capture, int frame, const std::string& subframe, const std::string& input_dir) {
+        AdcCube cube;
+        {
+          py::gil_scoped_release release;
+          const CaptureRecording rec(capture, input_dir);
+          if (frame < 0 || frame >= rec.complete_frames())
+            throw Error(capture.name + ": frame " + std::to_string(frame) + " is outside the recording's " +
+                        std::to_string(rec.complete_frames()) + " complete frames");
+          cube = rec.read_frame(frame, capture.find_subframe(subframe));
+        }
+        return to_numpy(std::move(cube));
+      },
+      py::arg("capture"), py::arg("frame"), py::arg("subframe") = "", py::arg("input_dir") = "",
+      "One frame's sub-frame of a recording, decoded: (virtual channel, chirp, sample) complex64 ADC counts.");
+  m.def(
+      "import_capture",
+      [](const CaptureDescription& capture, const std::string& out_dir, const std::string& subframe,
+         const std::string& input_dir, int first_frame, int max_frames, double validation_fraction, int threads) {
+        ImportOptions o;
+        o.subframe = subframe;
+        o.input_dir = input_dir;
+        o.first_frame = first_frame;
+        o.max_frames = max_frames;
+        o.validation_fraction = validation_fraction;
+        o.threads = threads;
+        ImportSummary s;
+        {
+          py::gil_scoped_release release;
+          s = import_capture(capture, out_dir, o);
+        }
+        py::dict d;
+        d["subframe"] = s.subframe;
+        d["frames_in_recording"] = s.frames_in_recording;
+        d["frames_written"] = s.frames_written;
+        d["frames_skipped_existing"] = s.frames_skipped_existing;
+        d["lost_packets"] = s.lost_packets;
+        d["frames_with_lost_data"] = s.frames_with_lost_data;
+        d["report"] = s.report();
+        return d;
+      },
+      py::arg("capture"), py::arg("out_dir"), py::arg("subframe") = "", py::arg("input_dir") = "",
+      py::arg("first_frame") = 0, py::arg("max_frames") = -1, py::arg("validation_fraction") = 0.2, py::arg("threads") = 0,
+      "Decodes a recording's sub-frame into an r2s2 dataset (resumable, as `r2s2 import`).");
+}
+
+void bind_models(py::module_& m) {
+  py::class_<train::Reconstructor>(m, "Model", "A trained r2s2 checkpoint for inference (the shipped models in models/).")
+      .def(py::init<std::string, int>(), py::arg("path"), py::arg("threads") = 0)
+      .def_property_readonly("radar", &train::Reconstructor::radar, "The radar it was trained on.")
+      .def_property_readonly("ula_channels", &train::Reconstructor::ula_channels)
+      .def("default_known", &train::Reconstructor::default_known, "The measured ULA positions of its task.")
+      .def("check_radar", [](const train::Reconstructor& r, const RadarConfig& radar) { r.check_radar(radar, radar.name); },
+           py::arg("radar"), "Raises r2s2.Error when the radar's channel layout is not the training radar's.")
+      .def(
+          "ula_range_doppler",
+          [](const train::Reconstructor& r, const py::handle& adc, const RadarConfig* radar) {
+            const RadarConfig& rad = radar ? *radar : r.radar();
+            AdcCube cube = to_adc(adc, rad);
+            RangeDopplerCube out;
+            {
+              py::gil_scoped_release release;
+              out = r.ula_range_doppler(cube, rad);
+            }
+            return to_numpy(std::move(out));
+          },
+          py::arg("adc"), py::arg("radar") = nullptr,
+          "The ULA range-Doppler cube (ULA element, range, Doppler) of an ADC frame, processed as in training.")
+      .def(
+          "reconstruct",
+          [](const train::Reconstructor& r, const py::handle& ula_rd, std::optional<std::vector<bool>> known) {
+            RangeDopplerCube cube = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)",
+                                            {static_cast<py::ssize_t>(r.ula_channels()), -1, -1});
+            const std::vector<bool> mask = known ? to_mask(*known, cube.dim(0), "known") : r.default_known();
+            RangeDopplerCube out;
+            {
+              py::gil_scoped_release release;
+              out = r.reconstruct(cube, mask);
+            }
+            return to_numpy(std::move(out));
+          },
+          py::arg("ula_rd"), py::arg("known") = py::none(),
+          "Completes the array: known channels come back unchanged, the others are the model's prediction, in the "
+          "input's units. known defaults to the task's inputs.");
+}
+
 PYBIND11_MODULE(_r2s2, m) {
   m.doc() = "r2s2: learned radar super-resolution (R2-S2); the C++ core on NumPy arrays.";
   m.attr("__version__") = R2S2_VERSION;
@@ -453,6 +590,8 @@ PYBIND11_MODULE(_r2s2, m) {
   bind_radar(m);
   bind_chain(m);
   bind_dataset(m);
+  bind_capture(m);
+  bind_models(m);
 }
 
 }  // namespace r2s2::python
