@@ -31,6 +31,9 @@
 #include "r2s2/core/radar_config.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/core/window.h"
+#include "r2s2/train/config.h"
+#include "r2s2/train/data.h"
+#include "r2s2/train/partition.h"
 #include "r2s2/train/reconstructor.h"
 
 namespace py = pybind11;
@@ -576,6 +579,77 @@ void bind_models(py::module_& m) {
           "input's units. known defaults to the task's inputs.");
 }
 
+// The trainer's samples of one dataset, as NumPy arrays: what r2s2.torch.TrainingDataset hands to PyTorch.
+class TrainingSamples {
+ public:
+  TrainingSamples(const std::string& dir, const std::string& config_json, const std::string& split)
+      : config_(train::train_config_from_json(config_json, "training config")),
+        manifest_(load_dataset_manifest(dir)),
+        partition_(train::make_partition(config_.task,
+                                         static_cast<int>(manifest_.radar.azimuth_ula().channels.size()))),
+        source_(dir, config_.data, partition_, train::NormalizationSpec{config_.data.normalization, config_.data.normalization_scale > 0 ? config_.data.normalization_scale : 1.0}),
+        frames_(manifest_.frame_indices(parse_split(split))) {
+    if (config_.data.normalization == train::NormalizationMode::Fixed && !(config_.data.normalization_scale > 0))
+      throw Error("TrainingSamples: fixed normalisation needs data.normalization_scale > 0 (the checkpoint's scale)");
+  }
+  std::size_t size() const { return frames_.size(); }
+  const std::vector<int>& frames() const { return frames_; }
+
+  // Sample i: the normalised full ULA cube (channels, 2, range, Doppler) float32 (real, imaginary), the known
+  // mask (channels,) float32 (1 = model input), the divisor, and the frame index. `epoch` < 0 gives the
+  // evaluation masks; >= 0 the training masks of that epoch (missing task), as the C++ trainer draws them.
+  py::tuple item(std::size_t i, int epoch) const {
+    if (i >= frames_.size()) throw py::index_error("TrainingSamples: index out of range");
+    const int frame = frames_[i];
+    train::Batch b;
+    {
+      py::gil_scoped_release release;
+      const RangeDopplerCube cube = source_.ula_range_doppler(frame);
+      const std::vector<bool> known = partition_.known_mask(train::mask_seed(config_.seed, epoch, frame));
+      const double divisor = train::normalization_divisor(cube, known, source_.normalization());
+      b.size = 1;
+      b.channels = partition_.ula_channels;
+      b.range_bins = static_cast<int>(cube.dim(1));
+      b.doppler_bins = static_cast<int>(cube.dim(2));
+      b.data.assign(static_cast<std::size_t>(b.channels) * 2 * cube.dim(1) * cube.dim(2), 0.0f);
+      b.known.assign(static_cast<std::size_t>(b.channels), 0.0f);
+      b.scale.assign(1, 1.0);
+      b.frames.assign(1, 0);
+      train::fill_batch_slot(b, 0, cube, known, divisor, frame);
+    }
+    auto* data = new std::vector<float>(std::move(b.data));
+    py::capsule free_data(data, [](void* p) { delete static_cast<std::vector<float>*>(p); });
+    py::array x(py::dtype::of<float>(), {b.channels, 2, b.range_bins, b.doppler_bins}, data->data(), free_data);
+    py::array known(py::dtype::of<float>(), {b.channels}, b.known.data());
+    return py::make_tuple(x, known, b.scale[0], frame);
+  }
+  std::vector<int> in_array() const {
+    std::vector<int> out;
+    for (int c = 0; c < partition_.ula_channels; ++c)
+      if (partition_.in_array[static_cast<std::size_t>(c)]) out.push_back(c);
+    return out;
+  }
+
+ private:
+  train::TrainConfig config_;
+  DatasetManifest manifest_;
+  train::Partition partition_;
+  train::FrameSource source_;
+  std::vector<int> frames_;
+};
+
+void bind_training(py::module_& m) {
+  py::class_<TrainingSamples>(m, "TrainingSamples",
+                              "The C++ trainer's normalised samples of one dataset split (see r2s2.torch).")
+      .def(py::init<std::string, std::string, std::string>(), py::arg("path"), py::arg("config_json") = "{}",
+           py::arg("split") = "train")
+      .def("__len__", &TrainingSamples::size)
+      .def("item", &TrainingSamples::item, py::arg("i"), py::arg("epoch") = -1,
+           "(x (channels, 2, range, Doppler) float32, known (channels,) float32, divisor, frame index).")
+      .def_property_readonly("frames", &TrainingSamples::frames)
+      .def_property_readonly("in_array", &TrainingSamples::in_array, "ULA positions inside the task's array.");
+}
+
 PYBIND11_MODULE(_r2s2, m) {
   m.doc() = "r2s2: learned radar super-resolution (R2-S2); the C++ core on NumPy arrays.";
   m.attr("__version__") = R2S2_VERSION;
@@ -592,6 +666,7 @@ PYBIND11_MODULE(_r2s2, m) {
   bind_dataset(m);
   bind_capture(m);
   bind_models(m);
+  bind_training(m);
 }
 
 }  // namespace r2s2::python

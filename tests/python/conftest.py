@@ -29,3 +29,15 @@ def point_target(radar, range_bin=40, doppler_offset=5, azimuth_deg=20.0, amplit
         "azimuth_rad": np.deg2rad(azimuth_deg),
         "amplitude": amplitude,
     }
+
+
+@pytest.fixture(scope="session")
+def dataset(tmp_path_factory, radar):
+    path = str(tmp_path_factory.mktemp("ds"))
+    frames = []
+    for i in range(3):
+        adc = r2s2.point_target_cube(radar, [point_target(radar, 20 + 10 * i, i, 10.0 * i)], noise_power=1e-6, seed=i + 1)
+        r2s2.write_dataset_frame(path, radar, i, adc)
+        frames.append({"index": i, "split": "val" if i == 2 else "train", "group": "g%d" % (i // 2), "time_s": 0.1 * i})
+    r2s2.save_dataset(path, radar, frames)
+    return path
