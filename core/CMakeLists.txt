@@ -13,7 +13,15 @@ target_link_libraries(r2s2_core
   PRIVATE PkgConfig::FFTW3F PkgConfig::FFTW3 Eigen3::Eigen nlohmann_json::nlohmann_json
           PNG::PNG OpenEXR::OpenEXR)
 r2s2_warnings(r2s2_core)
+
+# r2s2::core_detail: core's internal interface for the other r2s2 libraries (include/r2s2/core/detail/, the
+# strict JSON reader). Its headers expose nlohmann_json, so it brings that along; build tree only, never
+# installed, which keeps the installed headers standard-library only.
+add_library(r2s2_core_detail INTERFACE)
+add_library(r2s2::core_detail ALIAS r2s2_core_detail)
+target_link_libraries(r2s2_core_detail INTERFACE r2s2::core nlohmann_json::nlohmann_json)
+
 install(TARGETS r2s2_core EXPORT r2s2Targets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN detail EXCLUDE)

@@ -24,12 +24,13 @@ set_target_properties(r2s2_sim PROPERTIES OUTPUT_NAME r2s2_sim EXPORT_NAME sim
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(r2s2_sim
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  # core's strict JSON reader (json_strict.h), shared by every config loader.
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/core/src)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(r2s2_sim PRIVATE R2S2_VERSION="${PROJECT_VERSION}")
 target_link_libraries(r2s2_sim
   PUBLIC r2s2::core
-  PRIVATE embree TinyGLTF::TinyGLTF Eigen3::Eigen nlohmann_json::nlohmann_json)
+  PRIVATE embree TinyGLTF::TinyGLTF Eigen3::Eigen nlohmann_json::nlohmann_json
+  # core_detail: the strict JSON reader of every config loader (build tree only, hence BUILD_INTERFACE).
+          $<BUILD_INTERFACE:r2s2::core_detail>)
 r2s2_warnings(r2s2_sim)
 
 if(R2S2_SIM_NATIVE)

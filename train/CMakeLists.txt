@@ -8,11 +8,10 @@ set_target_properties(r2s2_train PROPERTIES OUTPUT_NAME r2s2_train EXPORT_NAME t
 target_include_directories(r2s2_train PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# core/src/json_strict.h: the project's strict JSON reader, shared with core's config loaders.
-target_include_directories(r2s2_train PRIVATE "${PROJECT_SOURCE_DIR}/core/src")
 target_link_libraries(r2s2_train
   PUBLIC r2s2::core
-  PRIVATE torch nlohmann_json::nlohmann_json)
+  # core_detail: the strict JSON reader of every config loader (build tree only, hence BUILD_INTERFACE).
+  PRIVATE torch nlohmann_json::nlohmann_json $<BUILD_INTERFACE:r2s2::core_detail>)
 # LibTorch headers are heavy: one precompiled header for every torch-using source.
 target_precompile_headers(r2s2_train PRIVATE <torch/torch.h>)
 r2s2_warnings(r2s2_train)

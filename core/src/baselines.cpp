@@ -34,6 +34,17 @@ std::string reconstruction_name(ReconstructionMethod method) {
   throw Error("reconstruction method: invalid enum value");
 }
 
+const std::vector<std::string>& reconstruction_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (ReconstructionMethod m : {ReconstructionMethod::ZeroFill, ReconstructionMethod::Linear, ReconstructionMethod::Cubic,
+                                   ReconstructionMethod::Burg, ReconstructionMethod::PlaneWave})
+      out.push_back(reconstruction_name(m));
+    return out;
+  }();
+  return names;
+}
+
 void set_tdm_slots(ReconstructionOptions& options, const RadarConfig& radar) {
   const UniformLine ula = radar.azimuth_ula();
   const std::vector<VirtualChannel> virtual_channels = radar.virtual_array();

@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/parallel.h"
 
@@ -93,6 +95,36 @@ BevImage polar_to_cartesian(const RangeAzimuthMap& ra, double range_resolution_m
       }
     }
   });
+  return out;
+}
+
+UlaBirdsEye ula_birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int nfft) {
+  const Array3<cfloat> beams = channel_fft(ula_rd, nfft);  // (bin, range, Doppler), increasing azimuth
+  const std::size_t bins = beams.dim(0), ranges = beams.dim(1), dopplers = beams.dim(2);
+  const std::vector<double> sines = fft_sine_axis(radar, static_cast<int>(bins));
+  std::vector<std::size_t> used;  // the bins that are a direction
+  std::vector<double> azimuth;
+  for (std::size_t k = 0; k < bins; ++k)
+    if (std::abs(sines[k]) <= 1.0) {
+      used.push_back(k);
+      azimuth.push_back(std::asin(sines[k]));
+    }
+  RangeAzimuthMap ra(ranges, used.size(), 0.0f);
+  for (std::size_t a = 0; a < used.size(); ++a)
+    for (std::size_t r = 0; r < ranges; ++r) {
+      double power = 0;
+      for (std::size_t d = 0; d < dopplers; ++d) power += std::norm(beams(used[a], r, d));
+      ra(r, a) = static_cast<float>(power);
+    }
+  BevOptions o;
+  o.fill = std::numeric_limits<float>::quiet_NaN();
+  UlaBirdsEye out;
+  out.bev = polar_to_cartesian(ra, radar.range_resolution_m(), azimuth, o);
+  out.range_azimuth = RangeAzimuthMap(ra.rows(), ra.cols(), 0.0f);
+  for (std::size_t r = 0; r < ra.rows(); ++r)
+    std::copy(&ra(r, 0), &ra(r, 0) + ra.cols(), &out.range_azimuth(ra.rows() - 1 - r, 0));
+  if (!azimuth.empty()) out.az_min_deg = azimuth.front() * kRadToDeg, out.az_max_deg = azimuth.back() * kRadToDeg;
+  out.range_max_m = static_cast<double>(ranges) * radar.range_resolution_m();
   return out;
 }
 

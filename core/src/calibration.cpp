@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/range_doppler.h"

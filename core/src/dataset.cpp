@@ -7,7 +7,7 @@
 #include <map>
 #include <set>
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/npy.h"
@@ -46,18 +46,18 @@ const DatasetFrame* DatasetManifest::find(int index) const {
   return (it != frames.end() && it->index == index) ? &*it : nullptr;
 }
 
-namespace {
-std::string six_digits(int index) {
+std::string dataset_frame_name(int index) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%06d", index);
   return buf;
 }
-}  // namespace
 
 std::string dataset_manifest_path(const std::string& dir) { return dir + "/manifest.json"; }
-std::string dataset_frame_path(const std::string& dir, int index) { return dir + "/frames/" + six_digits(index) + ".adc.npy"; }
+std::string dataset_frame_path(const std::string& dir, int index) {
+  return dir + "/frames/" + dataset_frame_name(index) + ".adc.npy";
+}
 std::string dataset_labels_path(const std::string& dir, int index) {
-  return dir + "/frames/" + six_digits(index) + ".labels.json";
+  return dir + "/frames/" + dataset_frame_name(index) + ".labels.json";
 }
 
 std::string dataset_manifest_to_json(const DatasetManifest& m) {

@@ -682,6 +682,13 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
   return img;
 }
 
+double max_power_db(const Array2<float>& power) {
+  float top = 0;
+  for (std::size_t i = 0; i < power.size(); ++i)
+    if (std::isfinite(power.data()[i])) top = std::max(top, power.data()[i]);
+  return top > 0 ? 10.0 * std::log10(top) : 0.0;
+}
+
 // ---- Line plot -------------------------------------------------------------------------------------------
 
 namespace {

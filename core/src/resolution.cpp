@@ -9,7 +9,7 @@
 #include <memory>
 #include <random>
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/baselines.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"

@@ -8,8 +8,8 @@
 #include <set>
 #include <sstream>
 
-#include "json_strict.h"
 #include "r2s2/core/dataset.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/parallel.h"

@@ -8,7 +8,7 @@
 #include <map>
 
 #include "default_materials.h"
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "scene_impl.h"

@@ -1,6 +1,6 @@
 #include "r2s2/sim/sim_options.h"
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 

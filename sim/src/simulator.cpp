@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "camera_output.h"
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "r2s2/core/error.h"
@@ -101,6 +102,14 @@ TEST(Baselines, NamesRoundTrip) {
   EXPECT_EQ(reconstruction_name(ReconstructionMethod::ZeroFill), "zero_fill");
   EXPECT_EQ(reconstruction_name(ReconstructionMethod::PlaneWave), "plane_wave");
   EXPECT_THROW(parse_reconstruction("bicubic"), Error);
+}
+
+// eval's metrics.json lists the baselines by these names, in this order.
+TEST(Baselines, NameListHasEveryMethodInEnumOrder) {
+  EXPECT_EQ(reconstruction_names(), (std::vector<std::string>{"zero_fill", "linear", "cubic", "burg", "plane_wave"}));
+  std::vector<std::string> from_enum;
+  for (auto m : kAllMethods) from_enum.push_back(reconstruction_name(m));
+  EXPECT_EQ(reconstruction_names(), from_enum);
 }
 
 // A single plane wave is an exact AR(1) process: Burg's first reflection coefficient is exactly -e^{jk}, every

@@ -4,10 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <vector>
 
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/error.h"
+#include "r2s2/core/radar_config.h"
+#include "test_util.h"
 
 namespace r2s2 {
 namespace {
@@ -179,6 +183,63 @@ TEST(Bev, RejectsBadInput) {
   o = BevOptions{};
   o.y_max_m = std::numeric_limits<double>::infinity();
   EXPECT_THROW(polar_to_cartesian(ra, 0.5, az, o), Error);
+}
+
+// A unit plane wave from azimuth az (the steering vector exp(-j 2 pi c d sin(az) / lambda) of docs/conventions.md)
+// at range bin k0, on an FFT bin's exact sine: on the N-element ULA zero-padded to nfft, bin m away from that bin
+// holds the Dirichlet kernel sin^2(pi m N / nfft) / sin^2(pi m / nfft) (N^2 at m = 0), so the range-azimuth map
+// holds that on row k0 counted from the far end and zero elsewhere; the bird's-eye peak lies at
+// (R sin az, R cos az), R = k0 times the range resolution, to within a pixel.
+TEST(Bev, UlaBirdsEyePutsAPlaneWaveAtItsGroundPosition) {
+  const RadarConfig radar = load_radar_config(test::preset("paper-16ch"));
+  const UniformLine ula = radar.azimuth_ula();
+  const int n = static_cast<int>(ula.channels.size()), nfft = 64;
+  const std::size_t ranges = 64, dopplers = 4, k0 = 40, d0 = 1;
+  const std::vector<double> sines = fft_sine_axis(radar, nfft);
+  std::vector<std::size_t> used;  // the bins that are a direction, in increasing azimuth
+  for (std::size_t k = 0; k < sines.size(); ++k)
+    if (std::abs(sines[k]) <= 1.0) used.push_back(k);
+  ASSERT_GE(used.size(), 2u);
+  std::size_t column = 0;  // the used bin nearest sin(az) = 0.3, right of boresight
+  for (std::size_t a = 0; a < used.size(); ++a)
+    if (std::abs(sines[used[a]] - 0.3) < std::abs(sines[used[column]] - 0.3)) column = a;
+  const double sin_az = sines[used[column]], az = std::asin(sin_az);
+  Array3<cfloat> cube(static_cast<std::size_t>(n), ranges, dopplers, cfloat(0, 0));
+  for (int c = 0; c < n; ++c)
+    cube(static_cast<std::size_t>(c), k0, d0) =
+        std::polar(1.0f, static_cast<float>(-2.0 * kPi * c * ula.spacing_m * sin_az / radar.wavelength_m()));
+
+  const UlaBirdsEye view = ula_birds_eye(cube, radar, nfft);
+  const double res = radar.range_resolution_m();
+  EXPECT_DOUBLE_EQ(view.range_max_m, static_cast<double>(ranges) * res);
+  EXPECT_DOUBLE_EQ(view.az_min_deg, std::asin(sines[used.front()]) * kRadToDeg);
+  EXPECT_DOUBLE_EQ(view.az_max_deg, std::asin(sines[used.back()]) * kRadToDeg);
+  ASSERT_EQ(view.range_azimuth.rows(), ranges);
+  ASSERT_EQ(view.range_azimuth.cols(), used.size());
+  const double full = static_cast<double>(n) * n;
+  auto dirichlet = [&](double m) {
+    if (m == 0) return full;
+    return std::pow(std::sin(kPi * m * n / nfft) / std::sin(kPi * m / nfft), 2);
+  };
+  for (std::size_t r = 0; r < ranges; ++r)
+    for (std::size_t a = 0; a < used.size(); ++a) {
+      const double m = static_cast<double>(used[a]) - static_cast<double>(used[column]);
+      const double want = r == ranges - 1 - k0 ? dirichlet(m) : 0.0;
+      // Up to the FFT's float rounding of the N-term sums, relative to the peak.
+      EXPECT_NEAR(view.range_azimuth(r, a), want, kFloatTolerance * full) << r << ", " << a;
+    }
+
+  const BevImage& b = view.bev;
+  EXPECT_DOUBLE_EQ(b.pixel_m, res);
+  float peak = 0;
+  std::size_t peak_i = 0, peak_j = 0;
+  for (std::size_t i = 0; i < b.image.rows(); ++i)
+    for (std::size_t j = 0; j < b.image.cols(); ++j)
+      if (b.image(i, j) > peak) peak = b.image(i, j), peak_i = i, peak_j = j;
+  const double R = static_cast<double>(k0) * res;
+  EXPECT_NEAR(pixel_x(b, peak_j), R * std::sin(az), b.pixel_m);
+  EXPECT_NEAR(pixel_y(b, peak_i), R * std::cos(az), b.pixel_m);
+  EXPECT_TRUE(std::isnan(b.image(0, 0)));  // the far left corner lies outside the covered sector
 }
 
 }  // namespace

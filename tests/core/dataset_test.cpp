@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <set>
 
+#include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/npy.h"
@@ -88,6 +89,14 @@ TEST(Dataset, ShardsMerge) {
   other.frames[0].index = 100;
   other.radar = load_radar_config(test::preset("awr1843-usrr"));
   EXPECT_THROW(merge_dataset_manifests({a, other}), Error);
+}
+
+TEST(Dataset, FramesAreNamedBySixDigits) {
+  EXPECT_EQ(dataset_frame_name(0), "000000");
+  EXPECT_EQ(dataset_frame_name(42), "000042");
+  EXPECT_EQ(dataset_frame_name(kMaxFrameIndex), "999999");
+  EXPECT_EQ(dataset_frame_path("d", 42), "d/frames/000042.adc.npy");
+  EXPECT_EQ(dataset_labels_path("d", 42), "d/frames/000042.labels.json");
 }
 
 TEST(Dataset, BadManifestsAndFramesAreClearErrors) {

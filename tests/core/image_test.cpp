@@ -355,6 +355,20 @@ TEST(Heatmap, NaNCellsAreGreyAndDbInputUsesMaxDb) {
   EXPECT_EQ(cell(0, 1), colormap_color(Colormap::Magma, 0.0));
 }
 
+// The shared colour scale of eval's label and predicted maps: the largest finite power, NaN and +inf ignored.
+TEST(Heatmap, MaxPowerDbIsTheLargestFinitePowerInDb) {
+  Array2<float> map(2, 3, 0.0f);
+  map(0, 1) = 100.0f;
+  map(1, 0) = std::numeric_limits<float>::quiet_NaN();
+  map(1, 2) = std::numeric_limits<float>::infinity();
+  EXPECT_DOUBLE_EQ(max_power_db(map), 20.0);
+  Array2<float> faint(1, 2, 0.0f);
+  faint(0, 1) = 1e-3f;  // below 1: a negative dB top
+  EXPECT_NEAR(max_power_db(faint), -30.0, 1e-5);  // 1e-3f is 1e-3 to float rounding
+  EXPECT_EQ(max_power_db(Array2<float>(2, 2, 0.0f)), 0.0);  // nothing positive: 0 dB
+  EXPECT_EQ(max_power_db(Array2<float>()), 0.0);
+}
+
 TEST(Heatmap, DownsamplingKeepsSingleCellPeaks) {
   Array2<float> map(10, 200, 1.0f);
   map(6, 137) = 1e3f;

@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "checkpoint_io.h"
-#include "core_seam.h"
 #include "model.h"
+#include "r2s2/core/baselines.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/npy.h"
@@ -223,7 +223,7 @@ TEST_F(TrainTest, EvaluateWritesMetricsForModelAndBaselines) {
   EXPECT_EQ(m.frames, 3);
   EXPECT_EQ(m.groups, 3);  // one group per frame in the tiny dataset
   std::vector<std::string> names = {"model"};
-  for (const auto& b : detail::baseline_names()) names.push_back(b);
+  for (const auto& b : reconstruction_names()) names.push_back(b);
   names.push_back("oracle_gated");
   ASSERT_EQ(m.methods.size(), names.size());
   const auto j = nlohmann::json::parse(read_text_file(e.out_dir + "/metrics.json"));

@@ -3,7 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core_seam.h"
+#include "r2s2/core/baselines.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/train/transfer.h"
@@ -61,7 +61,7 @@ TEST(Transfer, WritesOneRowPerModelAndBudget) {
   // Expected rows: every baseline of r2s2 eval, the oracle_gated reference, sim-only, then per budget the
   // fine-tuned model (and at "all" first the real-only model; real_only_per_budget is off by default).
   std::vector<std::pair<std::string, nlohmann::json>> want;
-  for (const auto& b : detail::baseline_names()) want.push_back({b, nullptr});
+  for (const auto& b : reconstruction_names()) want.push_back({b, nullptr});
   want.push_back({"oracle_gated", nullptr});
   const std::size_t models = want.size();
   for (const auto& m : std::vector<std::pair<std::string, nlohmann::json>>{

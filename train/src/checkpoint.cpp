@@ -6,13 +6,15 @@
 #include <cmath>
 #include <limits>
 
-#include "json_strict.h"
+#include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 
 namespace r2s2::train::detail {
 
 using json = nlohmann::json;
+using r2s2::detail::ObjectReader;
+using r2s2::detail::parse_json;
 
 namespace {
 
@@ -20,9 +22,6 @@ constexpr int kCheckpointVersion = 1;
 constexpr int kStepColumns = 8;  // total, six terms, learning rate
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-double number_from(const json& v) {
-  return v.is_null() ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
-}
 
 std::string meta_to_json(const CheckpointInfo& info) {
   json j;
@@ -48,34 +47,56 @@ std::string meta_to_json(const CheckpointInfo& info) {
   return j.dump();
 }
 
-void meta_from_json(const std::string& text, const std::string& source, CheckpointInfo& info) {
-  try {
-    json j = json::parse(text);
-    info.radar = radar_config_from_json(j.at("radar").dump(), source + " (radar)");
-    info.ula_channels = j.at("ula_channels").get<int>();
-    const std::string mode = j.at("normalization").at("mode").get<std::string>();
-    info.normalization.mode = mode == "fixed" ? NormalizationMode::Fixed : NormalizationMode::InputRms;
-    info.normalization.scale = j.at("normalization").at("scale").get<double>();
-    info.epoch = j.at("epoch").get<int>();
-    info.global_step = j.at("global_step").get<std::int64_t>();
-    info.best_val_loss = number_from(j.at("best_val_loss"));
-    info.best_epoch = j.at("best_epoch").get<int>();
-    info.parameters = j.at("parameters").get<std::int64_t>();
-    info.epochs.clear();
-    for (const auto& e : j.at("epochs")) {
-      EpochRecord r;
-      r.epoch = e.at("epoch").get<int>();
-      r.train_loss = number_from(e.at("train_loss"));
-      r.val_loss = number_from(e.at("val_loss"));
-      r.lr = e.at("lr").get<double>();
-      r.seconds = e.at("seconds").get<double>();
-      for (const auto& t : e.at("val_terms")) r.val_terms.push_back(number_from(t));
-      r.best = e.at("best").get<bool>();
-      info.epochs.push_back(r);
-    }
-  } catch (const json::exception& e) {
-    throw Error(source + ": malformed checkpoint metadata (" + e.what() + ")");
+// A figure number_or_null wrote: null reads back as NaN.
+double number_from(const ObjectReader& r, const std::string& key, const json& v) {
+  if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
+  if (!v.is_number()) r.fail(key, "must be a number or null");
+  return v.get<double>();
+}
+double number_from(ObjectReader& r, const std::string& key) { return number_from(r, key, r.raw(key)); }
+
+const json& array_from(ObjectReader& r, const std::string& key) {
+  const json& v = r.raw(key);
+  if (!v.is_array()) r.fail(key, "must be an array");
+  return v;
+}
+
+// As strict as every other r2s2 file: a missing key, a wrong type or an unknown key is an error naming the
+// checkpoint and the key.
+void meta_from_json(const std::string& text, const std::string& path, CheckpointInfo& info) {
+  const std::string source = path + " (meta)";
+  const json doc = parse_json(text, source);
+  ObjectReader r(doc, source, "");
+  info.radar = radar_config_from_json(r.raw("radar").dump(), path + " (radar)");
+  info.ula_channels = r.get<int>("ula_channels");
+  ObjectReader norm = r.child("normalization");
+  const std::string mode = norm.get<std::string>("mode");
+  if (mode != "fixed" && mode != "input_rms") norm.fail("mode", "must be fixed or input_rms, not '" + mode + "'");
+  info.normalization.mode = mode == "fixed" ? NormalizationMode::Fixed : NormalizationMode::InputRms;
+  info.normalization.scale = norm.get<double>("scale");
+  norm.finish();
+  info.epoch = r.get<int>("epoch");
+  info.global_step = r.get<std::int64_t>("global_step");
+  info.best_val_loss = number_from(r, "best_val_loss");
+  info.best_epoch = r.get<int>("best_epoch");
+  info.parameters = r.get<std::int64_t>("parameters");
+  (void)r.get<std::string>("partition");  // for readers of the file; the partition is rebuilt from the config
+  const json& epochs = array_from(r, "epochs");
+  info.epochs.clear();
+  for (std::size_t i = 0; i < epochs.size(); ++i) {
+    ObjectReader e(epochs[i], source, "epochs[" + std::to_string(i) + "]");
+    EpochRecord rec;
+    rec.epoch = e.get<int>("epoch");
+    rec.train_loss = number_from(e, "train_loss");
+    rec.val_loss = number_from(e, "val_loss");
+    rec.lr = e.get<double>("lr");
+    rec.seconds = e.get<double>("seconds");
+    for (const auto& t : array_from(e, "val_terms")) rec.val_terms.push_back(number_from(e, "val_terms", t));
+    rec.best = e.get<bool>("best");
+    e.finish();
+    info.epochs.push_back(rec);
   }
+  r.finish();
 }
 
 c10::Dict<std::string, at::Tensor> to_dict(const std::map<std::string, torch::Tensor>& m) {

@@ -2,6 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <utility>
 
 #include "r2s2/core/constants.h"
 #include "r2s2/core/beamform.h"
@@ -210,38 +216,71 @@ double FrameSource::estimate_fixed_scale(const std::vector<int>& frames, int max
 
 // ---- BatchLoader -----------------------------------------------------------------------------------------
 
+struct BatchLoader::Impl {
+  Impl(const FrameSource& frame_source, std::vector<std::vector<LoadItem>> work, int prefetch_batches,
+       CropSpec crops, const AnalyticFrames* analytic_frames)
+      : source(frame_source),
+        batches(std::move(work)),
+        prefetch(static_cast<std::size_t>(std::max(1, prefetch_batches))),
+        crop(crops),
+        analytic(analytic_frames) {}
+  ~Impl() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      stop = true;
+    }
+    cv.notify_all();
+    for (auto& t : threads) t.join();
+  }
+
+  void worker();
+  Batch build(std::size_t index) const;
+
+  const FrameSource& source;
+  const std::vector<std::vector<LoadItem>> batches;
+  const std::size_t prefetch;
+  const CropSpec crop;
+  const AnalyticFrames* const analytic;
+  // Shared by the workers and next(), under mutex: claimed and delivered batch counts, the finished batches
+  // waiting for next(), how many batches exist (alive) and the first worker error.
+  mutable std::mutex mutex;
+  std::condition_variable cv;
+  std::map<std::size_t, Batch> ready;
+  std::size_t next_claim = 0, next_out = 0, alive = 0, peak_alive = 0;
+  bool stop = false;
+  std::exception_ptr error;
+  std::vector<std::thread> threads;
+};
+
 BatchLoader::BatchLoader(const FrameSource& source, std::vector<std::vector<LoadItem>> batches, int threads,
                          int prefetch, CropSpec crop, const AnalyticFrames* analytic)
-    : source_(source),
-      batches_(std::move(batches)),
-      prefetch_(static_cast<std::size_t>(std::max(1, prefetch))),
-      crop_(crop),
-      analytic_(analytic) {
-  for (const auto& batch : batches_)
+    : impl_(std::make_unique<Impl>(source, std::move(batches), prefetch, crop, analytic)) {
+  for (const auto& batch : impl_->batches)
     for (const auto& item : batch)
-      if (item.analytic_seed != 0 && !analytic_)
+      if (item.analytic_seed != 0 && !analytic)
         throw Error("BatchLoader: an analytic sample was requested without a curriculum (internal error)");
-  const int n = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, batches_.size()))));
-  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker(); });
+  const std::size_t count = impl_->batches.size();
+  const int n = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, count))));
+  Impl* impl = impl_.get();
+  for (int i = 0; i < n; ++i) impl->threads.emplace_back([impl] { impl->worker(); });
 }
 
-BatchLoader::~BatchLoader() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  cv_.notify_all();
-  for (auto& t : threads_) t.join();
+BatchLoader::~BatchLoader() = default;
+
+std::size_t BatchLoader::batch_count() const { return impl_->batches.size(); }
+
+std::size_t BatchLoader::peak_alive() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->peak_alive;
 }
 
-Batch BatchLoader::build(std::size_t index) const {
-  const auto& items = batches_[index];
+Batch BatchLoader::Impl::build(std::size_t index) const {
+  const auto& items = batches[index];
   Batch b;
   b.size = static_cast<int>(items.size());
-  b.channels = source_.partition().ula_channels;
-  b.range_bins = crop_.range_bins > 0 ? std::min(crop_.range_bins, source_.range_bins()) : source_.range_bins();
-  b.doppler_bins =
-      crop_.doppler_bins > 0 ? std::min(crop_.doppler_bins, source_.doppler_bins()) : source_.doppler_bins();
+  b.channels = source.partition().ula_channels;
+  b.range_bins = crop.range_bins > 0 ? std::min(crop.range_bins, source.range_bins()) : source.range_bins();
+  b.doppler_bins = crop.doppler_bins > 0 ? std::min(crop.doppler_bins, source.doppler_bins()) : source.doppler_bins();
   const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
   b.data.assign(static_cast<std::size_t>(b.size) * b.channels * 2 * plane, 0.0f);
   b.known.assign(static_cast<std::size_t>(b.size) * b.channels, 0.0f);
@@ -249,54 +288,53 @@ Batch BatchLoader::build(std::size_t index) const {
   b.frames.assign(b.size, 0);
   for (int i = 0; i < b.size; ++i) {
     const LoadItem& it = items[i];
-    RangeDopplerCube cube = it.analytic_seed != 0 ? analytic_ula_range_doppler(source_, *analytic_, it.analytic_seed)
-                                                  : source_.ula_range_doppler(it.frame);
-    if (it.augment_seed != 0) augment_cube(cube, source_.partition(), it.augment_seed);
-    const std::vector<bool> known = source_.partition().known_mask(it.mask_seed, it.fixed_missing);
-    const double divisor = normalization_divisor(cube, known, source_.normalization());
-    if (crop_.active()) cube = crop_cube(cube, draw_crop(cube, source_.partition().in_array, crop_, it.crop_seed));
+    RangeDopplerCube cube = it.analytic_seed != 0 ? analytic_ula_range_doppler(source, *analytic, it.analytic_seed)
+                                                  : source.ula_range_doppler(it.frame);
+    if (it.augment_seed != 0) augment_cube(cube, source.partition(), it.augment_seed);
+    const std::vector<bool> known = source.partition().known_mask(it.mask_seed, it.fixed_missing);
+    const double divisor = normalization_divisor(cube, known, source.normalization());
+    if (crop.active()) cube = crop_cube(cube, draw_crop(cube, source.partition().in_array, crop, it.crop_seed));
     fill_batch_slot(b, i, cube, known, divisor, it.frame);
   }
   return b;
 }
 
-void BatchLoader::worker() {
+void BatchLoader::Impl::worker() {
   for (;;) {
     std::size_t index;
     {
-      std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait(lock, [&] {
-        return stop_ || next_claim_ >= batches_.size() || (alive_ < prefetch_ && !error_);
-      });
-      if (stop_ || next_claim_ >= batches_.size() || error_) return;
-      index = next_claim_++;
-      ++alive_;
-      peak_alive_ = std::max(peak_alive_, alive_);
+      std::unique_lock<std::mutex> lock(mutex);
+      cv.wait(lock, [&] { return stop || next_claim >= batches.size() || (alive < prefetch && !error); });
+      if (stop || next_claim >= batches.size() || error) return;
+      index = next_claim++;
+      ++alive;
+      peak_alive = std::max(peak_alive, alive);
     }
     try {
       Batch b = build(index);
-      std::lock_guard<std::mutex> lock(mutex_);
-      ready_.emplace(index, std::move(b));
+      std::lock_guard<std::mutex> lock(mutex);
+      ready.emplace(index, std::move(b));
     } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!error_) error_ = std::current_exception();
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!error) error = std::current_exception();
     }
-    cv_.notify_all();
+    cv.notify_all();
   }
 }
 
 bool BatchLoader::next(Batch& out) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  if (next_out_ >= batches_.size()) return false;
-  cv_.wait(lock, [&] { return error_ || ready_.count(next_out_); });
-  if (error_) std::rethrow_exception(error_);
-  auto it = ready_.find(next_out_);
+  Impl& s = *impl_;
+  std::unique_lock<std::mutex> lock(s.mutex);
+  if (s.next_out >= s.batches.size()) return false;
+  s.cv.wait(lock, [&] { return s.error || s.ready.count(s.next_out); });
+  if (s.error) std::rethrow_exception(s.error);
+  auto it = s.ready.find(s.next_out);
   out = std::move(it->second);
-  ready_.erase(it);
-  ++next_out_;
-  --alive_;
+  s.ready.erase(it);
+  ++s.next_out;
+  --s.alive;
   lock.unlock();
-  cv_.notify_all();
+  s.cv.notify_all();
   return true;
 }
 

@@ -13,12 +13,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core_seam.h"
 #include "r2s2/core/baselines.h"
 #include "r2s2/core/beamform.h"
+#include "r2s2/core/bev.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
+#include "r2s2/core/image.h"
 #include "r2s2/core/io_util.h"
+#include "r2s2/core/metrics.h"
 #include "r2s2/core/npy.h"
 #include "r2s2/core/parallel.h"
 #include "r2s2/core/range_doppler.h"
@@ -26,8 +28,6 @@
 #include "r2s2/train/reconstructor.h"
 
 namespace r2s2::train {
-
-using namespace detail;
 
 namespace {
 
@@ -51,23 +51,36 @@ Array2<float> rd_power(const RangeDopplerCube& cube, const std::vector<int>& cha
   return out;
 }
 
-MapPlot bev_plot(const BirdsEye& b, const std::string& title) {
-  MapPlot p;
+// Heat map PNG of linear power, 2 px per cell and at least 240 px a side; NaN cells grey.
+void write_power_map(const std::string& path, const Array2<float>& power, HeatmapOptions o) {
+  o.input_is_power = true;
+  o.target_width = std::max<int>(240, static_cast<int>(power.cols()) * 2);
+  o.target_height = std::max<int>(240, static_cast<int>(power.rows()) * 2);
+  write_png(path, render_heatmap(power, o));
+}
+
+HeatmapOptions map_plot(const std::string& title, const char* x_label, const char* y_label) {
+  HeatmapOptions p;
   p.title = title;
-  p.x_label = "x (m)";
-  p.y_label = "y (m)";
-  p.x_min = b.x_min;
-  p.x_max = b.x_max;
-  p.y_min = b.y_min;
-  p.y_max = b.y_max;
+  p.x_label = x_label;
+  p.y_label = y_label;
   return p;
 }
 
-MapPlot range_azimuth_plot(const BirdsEye& b, const std::string& title) {
-  MapPlot p;
-  p.title = title;
-  p.x_label = "azimuth (deg)";
-  p.y_label = "range (m)";
+// The two views of a bird's-eye view: its map and the plot that draws it.
+const Array2<float>& bev_image_of(const UlaBirdsEye& b) { return b.bev.image; }
+HeatmapOptions bev_plot(const UlaBirdsEye& b, const std::string& title) {
+  HeatmapOptions p = map_plot(title, "x (m)", "y (m)");
+  p.x_min = b.bev.x_min_m;
+  p.x_max = b.bev.x_max_m;
+  p.y_min = b.bev.y_min_m;
+  p.y_max = b.bev.y_max_m;
+  return p;
+}
+
+const Array2<float>& range_azimuth_of(const UlaBirdsEye& b) { return b.range_azimuth; }
+HeatmapOptions range_azimuth_plot(const UlaBirdsEye& b, const std::string& title) {
+  HeatmapOptions p = map_plot(title, "azimuth (deg)", "range (m)");
   p.x_min = b.az_min_deg;
   p.x_max = b.az_max_deg;
   p.y_min = 0;
@@ -81,35 +94,32 @@ MapPlot range_azimuth_plot(const BirdsEye& b, const std::string& title) {
 void render_frame(const std::string& prefix, const RangeDopplerCube& input, const RangeDopplerCube& pred,
                   const RangeDopplerCube& label, const std::vector<int>& label_channels, int nfft,
                   const RadarConfig& radar, const std::string& tag) {
-  const BirdsEye bl = birds_eye(label, radar, nfft), bp = birds_eye(pred, radar, nfft), bi = birds_eye(input, radar, nfft);
+  const UlaBirdsEye bl = ula_birds_eye(label, radar, nfft), bp = ula_birds_eye(pred, radar, nfft),
+                    bi = ula_birds_eye(input, radar, nfft);
   // One view (bird's-eye or range-azimuth) of the three arrays. The input array has fewer channels: its own
   // peak sets its scale so its shape stays visible; predicted and label share the label's peak.
-  auto write_view = [&](const std::string& view, Array2<float> BirdsEye::*map,
-                        MapPlot (*plot)(const BirdsEye&, const std::string&)) {
-    write_power_map(prefix + "_" + view + "_input.png", bi.*map, plot(bi, tag + " input array"));
-    const double top = max_db(bl.*map);
-    for (const auto& [b, part, title] : {std::tuple<const BirdsEye&, const char*, const char*>{bp, "pred", " predicted"},
+  auto write_view = [&](const std::string& view, const Array2<float>& (*map)(const UlaBirdsEye&),
+                        HeatmapOptions (*plot)(const UlaBirdsEye&, const std::string&)) {
+    write_power_map(prefix + "_" + view + "_input.png", map(bi), plot(bi, tag + " input array"));
+    const double top = max_power_db(map(bl));
+    for (const auto& [b, part, title] : {std::tuple<const UlaBirdsEye&, const char*, const char*>{bp, "pred", " predicted"},
                                          {bl, "label", " label"}}) {
-      MapPlot p = plot(b, tag + title);
-      p.use_max_db = true;
+      HeatmapOptions p = plot(b, tag + title);
       p.max_db = top;
-      write_power_map(prefix + "_" + view + "_" + part + ".png", b.*map, p);
+      write_power_map(prefix + "_" + view + "_" + part + ".png", map(b), p);
     }
   };
-  write_view("bev", &BirdsEye::power, bev_plot);
-  write_view("ra", &BirdsEye::range_azimuth, range_azimuth_plot);
+  write_view("bev", bev_image_of, bev_plot);
+  write_view("ra", range_azimuth_of, range_azimuth_plot);
   if (label_channels.empty()) return;
-  MapPlot rd;
-  rd.x_label = "velocity (m/s)";
-  rd.y_label = "range (m)";
+  HeatmapOptions rd = map_plot("", "velocity (m/s)", "range (m)");
   const double dv = radar.velocity_resolution_mps(), bins = static_cast<double>(label.dim(2));
   rd.x_min = radar.velocity_of_bin(0) - 0.5 * dv;
   rd.x_max = rd.x_min + bins * dv;
   rd.y_min = 0;
   rd.y_max = static_cast<double>(label.dim(1)) * radar.range_resolution_m();
   const Array2<float> rd_label = rd_power(label, label_channels);
-  rd.use_max_db = true;
-  rd.max_db = max_db(rd_label);
+  rd.max_db = max_power_db(rd_label);
   rd.title = tag + " range-Doppler, predicted channels";
   write_power_map(prefix + "_rd_pred.png", rd_power(pred, label_channels), rd);
   rd.title = tag + " range-Doppler, label channels";
@@ -132,36 +142,28 @@ std::string format_value(double v, int digits) {
   return b;
 }
 
-MethodMetrics method_metrics(const std::string& name, const SeamSummary& s) {
+MethodMetrics method_metrics(const std::string& name, const MetricsSummary& s) {
   MethodMetrics m;
   m.name = name;
-  auto set = [&](double MethodMetrics::*value, Interval MethodMetrics::*ci, double SeamMetrics::*seam) {
-    m.*value = s.mean.*seam;
-    m.*ci = {s.lo.*seam, s.hi.*seam};
+  auto set = [&](double MethodMetrics::*value, Interval MethodMetrics::*ci, double ReconstructionMetrics::*figure) {
+    m.*value = s.mean.*figure;
+    m.*ci = {s.ci_lo.*figure, s.ci_hi.*figure};
   };
   using M = MethodMetrics;
-  using S = SeamMetrics;
-  set(&M::rd_l1, &M::rd_l1_ci95, &S::rd_l1);
-  set(&M::bf_l1, &M::bf_l1_ci95, &S::bf_l1);
-  set(&M::rd_l1_cell, &M::rd_l1_cell_ci95, &S::rd_l1_cell);
-  set(&M::bf_l1_cell, &M::bf_l1_cell_ci95, &S::bf_l1_cell);
-  set(&M::signal_rd_l1, &M::signal_rd_l1_ci95, &S::signal_rd_l1);
-  set(&M::signal_bf_l1, &M::signal_bf_l1_ci95, &S::signal_bf_l1);
-  set(&M::noise_leak_db, &M::noise_leak_db_ci95, &S::noise_leak_db);
-  set(&M::rd_psnr_db, &M::rd_psnr_db_ci95, &S::rd_psnr_db);
-  set(&M::bf_psnr_db, &M::bf_psnr_db_ci95, &S::bf_psnr_db);
+  using R = ReconstructionMetrics;
+  set(&M::rd_l1, &M::rd_l1_ci95, &R::rd_l1);
+  set(&M::bf_l1, &M::bf_l1_ci95, &R::bf_l1);
+  set(&M::rd_l1_cell, &M::rd_l1_cell_ci95, &R::rd_l1_cell);
+  set(&M::bf_l1_cell, &M::bf_l1_cell_ci95, &R::bf_l1_cell);
+  set(&M::signal_rd_l1, &M::signal_rd_l1_ci95, &R::signal_rd_l1);
+  set(&M::signal_bf_l1, &M::signal_bf_l1_ci95, &R::signal_bf_l1);
+  set(&M::noise_leak_db, &M::noise_leak_db_ci95, &R::noise_leak_db);
+  set(&M::rd_psnr_db, &M::rd_psnr_db_ci95, &R::rd_psnr_db);
+  set(&M::bf_psnr_db, &M::bf_psnr_db_ci95, &R::bf_psnr_db);
   return m;
 }
 
-std::string six(int i) {
-  char b[16];
-  std::snprintf(b, sizeof b, "%06d", i);
-  return b;
-}
-
-}  // namespace
-
-EvalSummary evaluate(const EvalOptions& opt) {
+void check_eval_options(const EvalOptions& opt) {
   if (opt.out_dir.empty()) throw Error("eval: no output directory (--out)");
   if (opt.bootstrap_resamples < 1)
     throw Error("eval: bootstrap_resamples (--bootstrap-resamples) must be >= 1, got " +
@@ -169,10 +171,10 @@ EvalSummary evaluate(const EvalOptions& opt) {
   if (!std::isfinite(opt.signal_over_noise_db))
     throw Error("eval: signal_over_noise_db (--signal-db) must be finite, got " +
                 std::to_string(opt.signal_over_noise_db));
-  Reconstructor model(opt.model_path, opt.threads);
-  const CheckpointInfo& info = model.info();
-  const Partition& part = model.partition();
-  const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
+}
+
+// The frames of the split ("all": every frame), at most max_frames of them (first by index).
+std::vector<int> eval_frames(const DatasetManifest& manifest, const EvalOptions& opt) {
   std::vector<int> frames;
   if (opt.split == "all") {
     for (const auto& f : manifest.frames) frames.push_back(f.index);
@@ -181,6 +183,28 @@ EvalSummary evaluate(const EvalOptions& opt) {
   }
   if (opt.max_frames > 0 && static_cast<int>(frames.size()) > opt.max_frames) frames.resize(opt.max_frames);
   if (frames.empty()) throw Error(opt.dataset_dir + ": no frames in split '" + opt.split + "'");
+  return frames;
+}
+
+// The bootstrap resamples scenes: each frame's manifest group (a frame without one is its own group).
+std::vector<std::string> frame_groups(const DatasetManifest& manifest, const std::vector<int>& frames) {
+  std::map<int, std::string> group_of;
+  for (const auto& f : manifest.frames)
+    group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
+  std::vector<std::string> groups;
+  for (int f : frames) groups.push_back(group_of[f]);
+  return groups;
+}
+
+}  // namespace
+
+EvalSummary evaluate(const EvalOptions& opt) {
+  check_eval_options(opt);
+  Reconstructor model(opt.model_path, opt.threads);
+  const CheckpointInfo& info = model.info();
+  const Partition& part = model.partition();
+  const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
+  const std::vector<int> frames = eval_frames(manifest, opt);
   if (part.kind == TaskKind::Missing && opt.fixed_missing > part.max_missing && !opt.quiet)
     std::cerr << "r2s2 eval: note: " << opt.fixed_missing << " missing channels is beyond the " << part.max_missing
               << " the model was trained with\n";
@@ -191,16 +215,17 @@ EvalSummary evaluate(const EvalOptions& opt) {
 
   std::vector<std::string> names = {"model"};
   if (opt.baselines) {
-    for (const auto& b : baseline_names()) names.push_back(b);
+    for (const auto& b : reconstruction_names()) names.push_back(b);
     names.push_back(kOracle);
   }
-  // The bootstrap resamples scenes: each frame's manifest group (a frame without one is its own group).
-  std::map<int, std::string> group_of;
-  for (const auto& f : manifest.frames)
-    group_of[f.index] = f.group.empty() ? "frame " + std::to_string(f.index) : f.group;
-  std::vector<std::string> groups;
-  for (int f : frames) groups.push_back(group_of[f]);
-  std::vector<std::vector<SeamMetrics>> per_frame(names.size());
+  const std::vector<std::string> groups = frame_groups(manifest, frames);
+  MetricOptions metric_options;
+  metric_options.signal_over_noise_db = opt.signal_over_noise_db;
+  // The baselines see the dataset radar's TDM slots (the TDM-aware ones, burg and plane_wave, use them).
+  ReconstructionOptions baseline_options;
+  baseline_options.threads = opt.threads;
+  set_tdm_slots(baseline_options, manifest.radar);
+  std::vector<std::vector<ReconstructionMetrics>> per_frame(names.size());
   std::vector<bool> extrapolates(names.size(), false);
   double model_ms = 0;
   int rendered = 0;
@@ -223,23 +248,25 @@ EvalSummary evaluate(const EvalOptions& opt) {
     model_ms += ms_since(t0);
     for (std::size_t i = 0; i < n; ++i) {
       const std::vector<int> evaluated = part.labels_for(known[i]);
-      per_frame[0].push_back(frame_metrics(preds[i], labels[i], evaluated, opt.beam_nfft, opt.signal_over_noise_db));
+      per_frame[0].push_back(reconstruction_metrics(preds[i], labels[i], evaluated, opt.beam_nfft, metric_options));
       for (std::size_t k = 1; k < names.size(); ++k) {
         RangeDopplerCube cube = labels[i];
         if (names[k] == kOracle) {
-          cube = oracle_gated_prediction(labels[i], evaluated, opt.signal_over_noise_db);
+          cube = oracle_gated(labels[i], evaluated, metric_options);
         } else {
-          reconstruct_baseline(cube, known[i], names[k], opt.threads, manifest.radar);
-          if (reconstruction_extrapolates(parse_reconstruction(names[k]), known[i])) extrapolates[k] = true;
+          const ReconstructionMethod method = parse_reconstruction(names[k]);
+          reconstruct_channels(cube, known[i], method, baseline_options);
+          if (reconstruction_extrapolates(method, known[i])) extrapolates[k] = true;
         }
         restrict_to_array(cube, part);
-        per_frame[k].push_back(frame_metrics(cube, labels[i], evaluated, opt.beam_nfft, opt.signal_over_noise_db));
+        per_frame[k].push_back(reconstruction_metrics(cube, labels[i], evaluated, opt.beam_nfft, metric_options));
       }
       if (rendered < opt.image_frames) {
         RangeDopplerCube input = labels[i];
-        reconstruct_baseline(input, known[i], "zero_fill", opt.threads);
-        render_frame(opt.out_dir + "/frames/" + six(frames[start + i]), input, preds[i], labels[i], evaluated,
-                     std::max(64, part.ula_channels), manifest.radar, "frame " + std::to_string(frames[start + i]));
+        reconstruct_channels(input, known[i], ReconstructionMethod::ZeroFill, baseline_options);
+        render_frame(opt.out_dir + "/frames/" + dataset_frame_name(frames[start + i]), input, preds[i], labels[i],
+                     evaluated, std::max(64, part.ula_channels), manifest.radar,
+                     "frame " + std::to_string(frames[start + i]));
         ++rendered;
       }
     }
@@ -255,9 +282,13 @@ EvalSummary evaluate(const EvalOptions& opt) {
   s.signal_over_noise_db = opt.signal_over_noise_db;
   s.bootstrap_resamples = opt.bootstrap_resamples;
   s.bootstrap_seed = opt.bootstrap_seed;
+  BootstrapOptions bootstrap;
+  bootstrap.resamples = opt.bootstrap_resamples;
+  bootstrap.seed = opt.bootstrap_seed;
+  bootstrap.confidence = kIntervalConfidence;
   for (std::size_t k = 0; k < names.size(); ++k) {
-    const SeamSummary sum = summarise_frames(per_frame[k], groups, opt.bootstrap_resamples, opt.bootstrap_seed);
-    s.groups = sum.groups;
+    const MetricsSummary sum = summarise_metrics(per_frame[k], groups, bootstrap);
+    s.groups = static_cast<int>(sum.groups);
     s.methods.push_back(method_metrics(names[k], sum));
     s.methods.back().extrapolates = extrapolates[k];
   }
@@ -392,9 +423,9 @@ InferSummary infer(const InferOptions& opt) {
       RangeDopplerCube input = rd;
       for (int c = 0; c < part.ula_channels; ++c)
         if (!known[c]) std::fill(input.plane(c), input.plane(c) + rd.dim(1) * rd.dim(2), cfloat(0, 0));
-      const BirdsEye a = birds_eye(input, radar, opt.beam_nfft), b = birds_eye(full, radar, opt.beam_nfft);
-      write_power_map(opt.out_dir + "/" + stem + "_bev_input.png", a.power, bev_plot(a, stem + " input array"));
-      write_power_map(opt.out_dir + "/" + stem + "_bev_pred.png", b.power, bev_plot(b, stem + " completed array"));
+      const UlaBirdsEye a = ula_birds_eye(input, radar, opt.beam_nfft), b = ula_birds_eye(full, radar, opt.beam_nfft);
+      write_power_map(opt.out_dir + "/" + stem + "_bev_input.png", a.bev.image, bev_plot(a, stem + " input array"));
+      write_power_map(opt.out_dir + "/" + stem + "_bev_pred.png", b.bev.image, bev_plot(b, stem + " completed array"));
     }
     s.frames.push_back(f);
   }

@@ -1,22 +1,24 @@
 #include "r2s2/train/trainer.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "checkpoint_io.h"
-#include "core_seam.h"
 #include "dist.h"
 #include "loss.h"
 #include "model.h"
 #include "optim.h"
 #include "progress.h"
 #include "r2s2/core/error.h"
+#include "r2s2/core/image.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/train/data.h"
 #include "r2s2/train/reconstructor.h"
@@ -114,7 +116,7 @@ void write_metrics_log(const std::string& path, const CheckpointInfo& info, int 
 }
 
 void write_loss_curve(const std::string& path, const CheckpointInfo& info, int steps_per_epoch) {
-  CurveSeries steps{"train (per step)", {}, {}}, train{"train (epoch mean)", {}, {}}, val{"validation", {}, {}};
+  LineSeries steps{"train (per step)", {}, {}}, train{"train (epoch mean)", {}, {}}, val{"validation", {}, {}};
   for (std::size_t i = 0; i < info.step_losses.size(); ++i) {
     steps.x.push_back(static_cast<double>(i + 1) / steps_per_epoch);
     steps.y.push_back(info.step_losses[i][0]);
@@ -127,7 +129,12 @@ void write_loss_curve(const std::string& path, const CheckpointInfo& info, int s
       val.y.push_back(e.val_loss);
     }
   }
-  write_line_plot(path, {steps, train, val}, "R2-S2 training loss", "epoch", "loss");
+  LinePlotOptions o;
+  o.title = "R2-S2 training loss";
+  o.x_label = "epoch";
+  o.y_label = "loss";
+  o.log_y = true;
+  write_png(path, render_line_plot({steps, train, val}, o));
 }
 
 // Separates the augmentation seeds from the mask seeds drawn from the same (run seed, epoch, frame).
@@ -208,41 +215,48 @@ bool same_except_run_length(TrainConfig a, TrainConfig b) {
   return train_config_to_json(a) == train_config_to_json(b);
 }
 
-}  // namespace
+// Who takes part in a run and where its files go.
+struct RunContext {
+  std::unique_ptr<ProcessGroup> group;  // data-parallel ranks; null for a single process
+  int rank = 0, world = 1;
+  bool lead = false;  // writes the run's files
+  bool talk = false;  // prints to the console
+  std::string last_path, best_path, weights_path;
+};
 
-std::int64_t model_parameter_count(const TrainConfig& config, int ula_channels) {
-  const Partition p = make_partition(config.task, ula_channels);
-  R2S2Net net(model_spec(config, p));
-  return count_parameters(*net);
-}
-
-TrainSummary train_model(const TrainOptions& opt) {
-  const auto run_start = Clock::now();
-  std::unique_ptr<ProcessGroup> group = process_group_from_environment();
-  const int rank = group ? group->rank() : 0, world = group ? group->world_size() : 1;
-  const bool lead = rank == 0 || opt.every_rank_writes;
-  const bool talk = rank == 0 && !opt.quiet;
+RunContext open_run(const TrainOptions& opt) {
+  RunContext run;
+  run.group = process_group_from_environment();
+  run.rank = run.group ? run.group->rank() : 0;
+  run.world = run.group ? run.group->world_size() : 1;
+  run.lead = run.rank == 0 || opt.every_rank_writes;
+  run.talk = run.rank == 0 && !opt.quiet;
   if (opt.out_dir.empty()) throw Error("train: no output directory (--out)");
   if (opt.resume && !opt.init_checkpoint.empty())
     throw Error("train: --resume continues a run from its own last.pt; it cannot be combined with --init");
   make_directories(opt.out_dir);
-  const std::string last_path = opt.out_dir + "/last.pt", best_path = opt.out_dir + "/best.pt";
-  const std::string weights_path = opt.out_dir + "/weights.pt";
+  run.last_path = opt.out_dir + "/last.pt";
+  run.best_path = opt.out_dir + "/best.pt";
+  run.weights_path = opt.out_dir + "/weights.pt";
+  return run;
+}
 
-  // ---- configuration ----
+// The run's configuration: the given one, or on --resume the run's own (its last.pt, loaded into `resumed`), with
+// the options' epochs and threads on top.
+TrainConfig resolve_config(const TrainOptions& opt, const RunContext& run, CheckpointData& resumed) {
   TrainConfig cfg = opt.config;
-  CheckpointData resumed;
   if (opt.resume) {
-    if (!file_exists(last_path)) throw Error(last_path + ": nothing to resume (no last.pt in the run directory)");
-    resumed = load_checkpoint(last_path);
+    if (!file_exists(run.last_path))
+      throw Error(run.last_path + ": nothing to resume (no last.pt in the run directory)");
+    resumed = load_checkpoint(run.last_path);
     if (resumed.optimizer.empty())
-      throw Error(last_path + ": holds no optimizer state (an exported model, r2s2 export-model); it cannot be "
+      throw Error(run.last_path + ": holds no optimizer state (an exported model, r2s2 export-model); it cannot be "
                   "resumed: start a new run from it with --init");
     if (opt.config_given && !same_except_run_length(opt.config, resumed.info.config))
       throw Error("resume: the given training config differs from the run's (" + opt.out_dir +
                   "/config.json); only epochs and threads may change on resume");
     cfg = resumed.info.config;
-  } else if (file_exists(last_path)) {
+  } else if (file_exists(run.last_path)) {
     throw Error(opt.out_dir + ": already holds a run (last.pt); pass --resume to continue it or choose another --out");
   }
   if (opt.epochs > 0) cfg.epochs = opt.epochs;
@@ -251,9 +265,13 @@ TrainSummary train_model(const TrainOptions& opt) {
   if (opt.resume && cfg.epochs < resumed.info.epoch)
     throw Error("resume: the run has already completed " + std::to_string(resumed.info.epoch) + " epochs, more than --epochs " +
                 std::to_string(cfg.epochs));
-  const int threads = configure_threads(cfg.threads);
+  return cfg;
+}
 
-  CheckpointData init;
+// The normalisation the run starts from: the config's, --init's (whose architecture the run also takes; the
+// checkpoint is loaded into `init`) or the resumed run's.
+NormalizationSpec starting_normalization(const TrainOptions& opt, bool talk, const CheckpointData& resumed,
+                                         TrainConfig& cfg, CheckpointData& init) {
   NormalizationSpec norm{cfg.data.normalization, 1.0};
   if (!opt.init_checkpoint.empty() && !opt.resume) {
     init = load_checkpoint(opt.init_checkpoint);
@@ -266,8 +284,272 @@ TrainSummary train_model(const TrainOptions& opt) {
     if (norm.mode == NormalizationMode::Fixed) cfg.data.normalization_scale = norm.scale;
   }
   if (opt.resume) norm = resumed.info.normalization;
+  return norm;
+}
 
-  // ---- data ----
+struct RunFrames {
+  std::vector<int> train, val;
+};
+
+// The manifest's train and validation frames within the config's budgets.
+RunFrames select_frames(const DatasetManifest& manifest, const TrainConfig& cfg, const std::string& dataset_dir) {
+  RunFrames f{manifest.frame_indices(Split::Train), manifest.frame_indices(Split::Validation)};
+  if (cfg.data.max_train_frames > 0 && static_cast<int>(f.train.size()) > cfg.data.max_train_frames) {
+    seeded_shuffle(f.train, mix64(cfg.seed ^ 0x627564676574ULL));  // "budget": nested subsets across sizes
+    f.train.resize(static_cast<std::size_t>(cfg.data.max_train_frames));
+    std::sort(f.train.begin(), f.train.end());
+  }
+  if (cfg.data.max_val_frames > 0 && static_cast<int>(f.val.size()) > cfg.data.max_val_frames)
+    f.val.resize(static_cast<std::size_t>(cfg.data.max_val_frames));
+  if (f.train.empty()) throw Error(dataset_dir + ": the manifest has no frames in the train split");
+  return f;
+}
+
+// The network, seeded from the config, with --init's or the resumed run's weights, the same on every rank.
+R2S2Net build_network(const TrainOptions& opt, const RunContext& run, const TrainConfig& cfg,
+                      const Partition& partition, const CheckpointData& init, const CheckpointData& resumed) {
+  torch::manual_seed(cfg.seed);
+  R2S2Net net(model_spec(cfg, partition));
+  if (!init.model.empty()) load_module_state(*net, init.model, opt.init_checkpoint);
+  if (opt.resume) load_module_state(*net, resumed.model, run.last_path);
+  if (run.group) {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->parameters()) run.group->broadcast(p);
+  }
+  return net;
+}
+
+// The parameters the optimiser updates: all but a frozen encoder's, which stop needing gradients.
+std::vector<std::pair<std::string, torch::Tensor>> trainable_parameters(R2S2Net& net, bool freeze_encoder) {
+  std::vector<std::pair<std::string, torch::Tensor>> trainable;
+  for (auto& p : net->named_parameters()) {
+    const bool freeze = freeze_encoder && net->is_encoder_parameter(p.key());
+    p.value().set_requires_grad(!freeze);
+    if (!freeze) trainable.emplace_back(p.key(), p.value());
+  }
+  if (trainable.empty()) throw Error("train: every parameter is frozen");
+  return trainable;
+}
+
+CheckpointInfo starting_info(const TrainOptions& opt, const CheckpointData& resumed, const TrainConfig& cfg,
+                             const DatasetManifest& manifest, const Partition& partition,
+                             const NormalizationSpec& norm) {
+  CheckpointInfo info;
+  if (opt.resume) {
+    info = resumed.info;
+    info.config = cfg;
+  } else {
+    info.config = cfg;
+    info.radar = manifest.radar;
+    info.ula_channels = partition.ula_channels;
+    info.partition = partition;
+    info.normalization = norm;
+    info.best_val_loss = kNaN;
+  }
+  return info;
+}
+
+void print_setup(const TrainConfig& cfg, const Partition& partition, const CheckpointInfo& info,
+                 const RunFrames& frames, const FrameSource& source, int steps_per_epoch, int threads, int world) {
+  std::cerr << "r2s2 train: " << partition.describe() << "\n"
+            << "  model: " << info.parameters << " parameters, " << describe_model(cfg.model)
+            << (cfg.freeze_encoder ? ", encoder frozen" : "")
+            << "\n  data: " << frames.train.size() << " train / " << frames.val.size() << " val frames, "
+            << source.range_bins() << " range x " << source.doppler_bins() << " Doppler bins, batch "
+            << cfg.batch_size << ", " << steps_per_epoch << " steps/epoch\n"
+            << "  threads: " << threads << " LibTorch, " << cfg.data.loader_threads << " loader"
+            << (world > 1 ? ", data-parallel over " + std::to_string(world) + " ranks" : std::string()) << "\n";
+}
+
+// The analytic frames of the curriculum epochs; null without a curriculum.
+std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const std::string& dataset_dir,
+                                                  const RadarConfig& radar, bool talk) {
+  if (cfg.curriculum.epochs <= 0) return nullptr;
+  auto analytic = std::make_unique<AnalyticFrames>();
+  analytic->config = cfg.curriculum;
+  if (cfg.curriculum.device_errors) analytic->device = load_device_errors(dataset_dir, radar);
+  if (talk)
+    std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
+              << cfg.curriculum.max_clusters << " cells of 1-" << cfg.curriculum.max_waves << " plane waves, SNR "
+              << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB); device errors: "
+              << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off")) << "\n";
+  return analytic;
+}
+
+// What the epochs of a run share: the data, the network, the optimiser and the run's length.
+struct EpochLoop {
+  const TrainConfig& cfg;
+  const RunContext& run;
+  const FrameSource& source;
+  const RunFrames& frames;
+  const AnalyticFrames* analytic;
+  R2S2Net& net;
+  Adam& adam;
+  std::vector<torch::Tensor> trainable;
+  torch::Tensor input_index, in_array;
+  std::array<double, kLossTerms> weights;
+  int steps_per_epoch = 0;
+  std::int64_t total_steps = 0;
+  int last_epoch = 0;  // where this invocation stops (stop_after_epoch), at most cfg.epochs
+};
+
+// One optimiser step on this rank's share of a global batch of global_size samples. Returns the step's loss
+// sums over every rank (means: the step's loss and terms).
+LossSums train_step(const EpochLoop& loop, Batch& b, int global_size, double lr) {
+  for (auto& p : loop.trainable)
+    if (p.grad().defined()) p.mutable_grad().zero_();
+  LossSums sums;
+  if (b.size > 0) {
+    auto data = batch_data(b), known = batch_known(b);
+    auto pred = loop.net->forward(model_input(data, known, loop.input_index));
+    LossResult loss = r2s2_loss(pred, data, known, loop.in_array, loop.cfg.loss, global_size);
+    loss.total.backward();
+    sums.add_batch(loss, loop.weights);
+  }
+  if (loop.run.group) allreduce_gradients(*loop.run.group, loop.trainable);
+  loop.adam.step(lr);
+  return sums;
+}
+
+// Trains one epoch, appending each step's losses and learning rate to info.step_losses. Returns the mean
+// training loss over the steps; lr receives the last step's learning rate.
+double train_epoch(const EpochLoop& loop, int epoch, CheckpointInfo& info, ProgressBar& bar, double& lr) {
+  const TrainConfig& cfg = loop.cfg;
+  const std::vector<FrameCopy> order = epoch_order(loop.frames.train, cfg.data.crops_per_frame, cfg.seed, epoch);
+  auto batches = make_batches(order, cfg.batch_size, loop.run.rank, loop.run.world, cfg.seed, epoch, cfg.data.augment);
+  if (epoch <= cfg.curriculum.epochs) make_analytic(batches);
+  std::vector<int> global_sizes;
+  for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
+    global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));
+  BatchLoader loader(loop.source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches,
+                     crop_spec(cfg.data), loop.analytic);
+  loop.net->train();
+  double epoch_loss = 0;
+  Batch b;
+  for (int step = 0; step < loop.steps_per_epoch; ++step) {
+    const auto step_start = Clock::now();
+    if (!loader.next(b)) throw Error("train: loader ended early (internal error)");
+    lr = cosine_lr(cfg.optimizer, info.global_step, loop.total_steps);
+    LossSums sums = train_step(loop, b, global_sizes[step], lr);
+    ++info.global_step;
+    sums.allreduce(loop.run.group.get());
+    std::vector<double> means = sums.means();
+    means.push_back(lr);
+    info.step_losses.push_back(means);
+    epoch_loss += means[0];
+    const double remaining = static_cast<double>(loop.total_steps - info.global_step) -
+                             static_cast<double>(cfg.epochs - loop.last_epoch) * loop.steps_per_epoch;
+    bar.update(epoch, cfg.epochs, step + 1, loop.steps_per_epoch, means[0], seconds_since(step_start), remaining);
+    if (!std::isfinite(means[0]))
+      throw Error("train: the loss became " + std::to_string(means[0]) + " at epoch " + std::to_string(epoch) +
+                  " step " + std::to_string(step + 1) + " (lower optimizer.lr_start or check the data)");
+  }
+  return epoch_loss / loop.steps_per_epoch;
+}
+
+// Mean validation loss and terms over every rank's share of the validation frames (NaN without any).
+std::vector<double> validation_losses(const EpochLoop& loop) {
+  const TrainConfig& cfg = loop.cfg;
+  const std::vector<int>& frames = loop.frames.val;
+  LossSums sums;
+  if (!frames.empty()) {
+    torch::NoGradGuard no_grad;
+    loop.net->eval();
+    std::vector<std::vector<LoadItem>> batches;
+    std::vector<LoadItem> cur;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      if (static_cast<int>(i % static_cast<std::size_t>(loop.run.world)) != loop.run.rank) continue;
+      cur.push_back({frames[i], mask_seed(cfg.seed, -1, frames[i]), 0});
+      if (static_cast<int>(cur.size()) == cfg.batch_size) batches.push_back(std::move(cur)), cur.clear();
+    }
+    if (!cur.empty()) batches.push_back(std::move(cur));
+    BatchLoader loader(loop.source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches);
+    Batch b;
+    while (loader.next(b)) {
+      auto data = batch_data(b), known = batch_known(b);
+      auto pred = loop.net->forward(model_input(data, known, loop.input_index));
+      sums.add_batch(r2s2_loss(pred, data, known, loop.in_array, cfg.loss, 1.0), loop.weights);
+    }
+    loop.net->train();
+  }
+  sums.allreduce(loop.run.group.get());
+  return sums.means();
+}
+
+// Records a finished epoch in info; returns whether it is the best so far (without validation frames the
+// latest epoch stands in).
+bool record_epoch(const EpochLoop& loop, int epoch, double train_loss, double lr, const std::vector<double>& val,
+                  Clock::time_point epoch_start, CheckpointInfo& info) {
+  EpochRecord rec;
+  rec.epoch = epoch;
+  rec.train_loss = train_loss;
+  rec.val_loss = val[0];
+  rec.val_terms.assign(val.begin() + 1, val.end());
+  rec.lr = lr;
+  rec.seconds = seconds_since(epoch_start);
+  info.epoch = epoch;
+  const bool no_val = loop.frames.val.empty();
+  const bool better = no_val ? true : (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
+  rec.best = better;
+  info.epochs.push_back(rec);
+  if (better) {
+    info.best_epoch = epoch;
+    info.best_val_loss = no_val ? kNaN : val[0];
+  }
+  return better;
+}
+
+// last.pt (and best.pt when the epoch is the best), metrics.jsonl and loss_curve.png after an epoch.
+void write_epoch_files(const EpochLoop& loop, const std::string& out_dir, const CheckpointInfo& info, bool better) {
+  CheckpointData ck;
+  ck.info = info;
+  ck.model = module_state(*loop.net);
+  ck.optimizer = loop.adam.state();
+  ck.adam_step = loop.adam.steps();
+  save_checkpoint(loop.run.last_path, ck);
+  if (better) save_checkpoint(loop.run.best_path, ck);
+  write_metrics_log(out_dir + "/metrics.jsonl", info, loop.steps_per_epoch, loop.cfg.log_every_steps);
+  write_loss_curve(out_dir + "/loss_curve.png", info, loop.steps_per_epoch);
+}
+
+std::string epoch_summary(const TrainConfig& cfg, const EpochRecord& rec, bool has_val) {
+  std::ostringstream msg;
+  msg << "epoch " << rec.epoch << "/" << cfg.epochs << ": train " << rec.train_loss << ", val "
+      << (std::isfinite(rec.val_loss) ? std::to_string(rec.val_loss) : std::string("n/a")) << ", lr " << rec.lr << ", "
+      << format_duration(rec.seconds) << (rec.best && has_val ? " (best)" : "");
+  return msg.str();
+}
+
+TrainSummary summarise_run(const CheckpointInfo& info, const RunContext& run) {
+  TrainSummary s;
+  s.parameters = info.parameters;
+  s.epochs_completed = info.epoch;
+  s.best_epoch = info.best_epoch;
+  s.best_val_loss = info.best_val_loss;
+  s.epochs = info.epochs;
+  s.step_losses = info.step_losses;
+  s.last_path = run.last_path;
+  s.best_path = run.best_path;
+  s.weights_path = file_exists(run.weights_path) ? run.weights_path : "";
+  return s;
+}
+
+}  // namespace
+
+std::int64_t model_parameter_count(const TrainConfig& config, int ula_channels) {
+  const Partition p = make_partition(config.task, ula_channels);
+  R2S2Net net(model_spec(config, p));
+  return count_parameters(*net);
+}
+
+TrainSummary train_model(const TrainOptions& opt) {
+  const auto run_start = Clock::now();
+  const RunContext run = open_run(opt);
+  CheckpointData resumed, init;
+  TrainConfig cfg = resolve_config(opt, run, resumed);
+  const int threads = configure_threads(cfg.threads);
+  NormalizationSpec norm = starting_normalization(opt, run.talk, resumed, cfg, init);
+
   const DatasetManifest manifest = load_dataset_manifest(opt.dataset_dir);
   const int ula_n = static_cast<int>(manifest.radar.azimuth_ula().channels.size());
   const Partition partition = make_partition(cfg.task, ula_n);
@@ -278,210 +560,48 @@ TrainSummary train_model(const TrainOptions& opt) {
                   opt.dataset_dir + " (radar '" + manifest.radar.name + "'): " + diff);
   }
   FrameSource source(opt.dataset_dir, cfg.data, partition, norm);
-  std::vector<int> train_frames = manifest.frame_indices(Split::Train);
-  std::vector<int> val_frames = manifest.frame_indices(Split::Validation);
-  if (cfg.data.max_train_frames > 0 && static_cast<int>(train_frames.size()) > cfg.data.max_train_frames) {
-    seeded_shuffle(train_frames, mix64(cfg.seed ^ 0x627564676574ULL));  // "budget": nested subsets across sizes
-    train_frames.resize(static_cast<std::size_t>(cfg.data.max_train_frames));
-    std::sort(train_frames.begin(), train_frames.end());
-  }
-  if (cfg.data.max_val_frames > 0 && static_cast<int>(val_frames.size()) > cfg.data.max_val_frames)
-    val_frames.resize(static_cast<std::size_t>(cfg.data.max_val_frames));
-  if (train_frames.empty()) throw Error(opt.dataset_dir + ": the manifest has no frames in the train split");
+  const RunFrames frames = select_frames(manifest, cfg, opt.dataset_dir);
   if (norm.mode == NormalizationMode::Fixed && !opt.resume && init.model.empty()) {
-    norm.scale = cfg.data.normalization_scale > 0 ? cfg.data.normalization_scale : source.estimate_fixed_scale(train_frames);
+    norm.scale = cfg.data.normalization_scale > 0 ? cfg.data.normalization_scale : source.estimate_fixed_scale(frames.train);
     cfg.data.normalization_scale = norm.scale;
     source.set_normalization(norm);
   }
-
-  const std::size_t samples_per_epoch = train_frames.size() * static_cast<std::size_t>(cfg.data.crops_per_frame);
+  const std::size_t samples_per_epoch = frames.train.size() * static_cast<std::size_t>(cfg.data.crops_per_frame);
   const int steps_per_epoch = static_cast<int>((samples_per_epoch + cfg.batch_size - 1) / cfg.batch_size);
-  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * cfg.epochs;
 
-  // ---- model and optimiser ----
-  torch::manual_seed(cfg.seed);
-  R2S2Net net(model_spec(cfg, partition));
-  if (!init.model.empty()) load_module_state(*net, init.model, opt.init_checkpoint);
-  if (opt.resume) load_module_state(*net, resumed.model, last_path);
-  if (group) {
-    torch::NoGradGuard no_grad;
-    for (auto& p : net->parameters()) group->broadcast(p);
-  }
-  std::vector<std::pair<std::string, torch::Tensor>> trainable;
-  std::vector<torch::Tensor> trainable_tensors;
-  for (auto& p : net->named_parameters()) {
-    const bool freeze = cfg.freeze_encoder && net->is_encoder_parameter(p.key());
-    p.value().set_requires_grad(!freeze);
-    if (!freeze) {
-      trainable.emplace_back(p.key(), p.value());
-      trainable_tensors.push_back(p.value());
-    }
-  }
-  if (trainable.empty()) throw Error("train: every parameter is frozen");
+  R2S2Net net = build_network(opt, run, cfg, partition, init, resumed);
+  const auto trainable = trainable_parameters(net, cfg.freeze_encoder);
   Adam adam(trainable, cfg.optimizer);
   if (opt.resume) adam.load_state(resumed.optimizer, resumed.adam_step);
 
-  CheckpointInfo info;
-  if (opt.resume) {
-    info = resumed.info;
-    info.config = cfg;
-  } else {
-    info.config = cfg;
-    info.radar = manifest.radar;
-    info.ula_channels = ula_n;
-    info.partition = partition;
-    info.normalization = norm;
-    info.best_val_loss = kNaN;
-  }
+  CheckpointInfo info = starting_info(opt, resumed, cfg, manifest, partition, norm);
   info.parameters = count_parameters(*net);
-  if (lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
-  if (talk) {
-    std::cerr << "r2s2 train: " << partition.describe() << "\n"
-              << "  model: " << info.parameters << " parameters, " << describe_model(cfg.model)
-              << (cfg.freeze_encoder ? ", encoder frozen" : "")
-              << "\n  data: " << train_frames.size() << " train / " << val_frames.size() << " val frames, "
-              << source.range_bins() << " range x " << source.doppler_bins() << " Doppler bins, batch "
-              << cfg.batch_size << ", " << steps_per_epoch << " steps/epoch\n"
-              << "  threads: " << threads << " LibTorch, " << cfg.data.loader_threads << " loader"
-              << (world > 1 ? ", data-parallel over " + std::to_string(world) + " ranks" : std::string()) << "\n";
-  }
+  if (run.lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
+  if (run.talk) print_setup(cfg, partition, info, frames, source, steps_per_epoch, threads, run.world);
+  const std::unique_ptr<AnalyticFrames> analytic = curriculum_frames(cfg, opt.dataset_dir, manifest.radar, run.talk);
 
-  std::unique_ptr<AnalyticFrames> analytic;
-  if (cfg.curriculum.epochs > 0) {
-    analytic = std::make_unique<AnalyticFrames>();
-    analytic->config = cfg.curriculum;
-    if (cfg.curriculum.device_errors) analytic->device = load_device_errors(opt.dataset_dir, manifest.radar);
-    if (talk)
-      std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
-                << cfg.curriculum.max_clusters << " cells of 1-" << cfg.curriculum.max_waves << " plane waves, SNR "
-                << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB); device errors: "
-                << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off")) << "\n";
-  }
-
-  const torch::Tensor input_index = index_tensor(partition.model_inputs);
-  const torch::Tensor in_array = mask_tensor(partition.in_array);
-  const auto weights = loss_weights(cfg.loss);
-  ProgressBar bar(talk && opt.progress, cfg.log_every_steps);
-
-  auto validate = [&]() -> std::vector<double> {
-    LossSums sums;
-    if (!val_frames.empty()) {
-      torch::NoGradGuard no_grad;
-      net->eval();
-      std::vector<std::vector<LoadItem>> batches;
-      std::vector<LoadItem> cur;
-      for (std::size_t i = 0; i < val_frames.size(); ++i) {
-        if (static_cast<int>(i % static_cast<std::size_t>(world)) != rank) continue;
-        cur.push_back({val_frames[i], mask_seed(cfg.seed, -1, val_frames[i]), 0});
-        if (static_cast<int>(cur.size()) == cfg.batch_size) batches.push_back(std::move(cur)), cur.clear();
-      }
-      if (!cur.empty()) batches.push_back(std::move(cur));
-      BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches);
-      Batch b;
-      while (loader.next(b)) {
-        auto data = batch_data(b), known = batch_known(b);
-        auto pred = net->forward(model_input(data, known, input_index));
-        sums.add_batch(r2s2_loss(pred, data, known, in_array, cfg.loss, 1.0), weights);
-      }
-      net->train();
-    }
-    sums.allreduce(group.get());
-    return sums.means();
-  };
-
-  const int last_epoch = opt.stop_after_epoch > 0 ? std::min(cfg.epochs, opt.stop_after_epoch) : cfg.epochs;
-  for (int epoch = info.epoch + 1; epoch <= last_epoch; ++epoch) {
+  EpochLoop loop{cfg, run, source, frames, analytic.get(), net, adam, {}, index_tensor(partition.model_inputs),
+                 mask_tensor(partition.in_array), loss_weights(cfg.loss), steps_per_epoch,
+                 static_cast<std::int64_t>(steps_per_epoch) * cfg.epochs,
+                 opt.stop_after_epoch > 0 ? std::min(cfg.epochs, opt.stop_after_epoch) : cfg.epochs};
+  for (const auto& p : trainable) loop.trainable.push_back(p.second);
+  ProgressBar bar(run.talk && opt.progress, cfg.log_every_steps);
+  for (int epoch = info.epoch + 1; epoch <= loop.last_epoch; ++epoch) {
     const auto epoch_start = Clock::now();
-    const std::vector<FrameCopy> order = epoch_order(train_frames, cfg.data.crops_per_frame, cfg.seed, epoch);
-    auto batches = make_batches(order, cfg.batch_size, rank, world, cfg.seed, epoch, cfg.data.augment);
-    if (epoch <= cfg.curriculum.epochs) make_analytic(batches);
-    std::vector<int> global_sizes;
-    for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
-      global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));
-    BatchLoader loader(source, std::move(batches), cfg.data.loader_threads, cfg.data.prefetch_batches,
-                       crop_spec(cfg.data), analytic.get());
-    net->train();
-    double epoch_loss = 0, lr = 0;
-    Batch b;
-    for (int step = 0; step < steps_per_epoch; ++step) {
-      const auto step_start = Clock::now();
-      if (!loader.next(b)) throw Error("train: loader ended early (internal error)");
-      lr = cosine_lr(cfg.optimizer, info.global_step, total_steps);
-      for (auto& p : trainable_tensors)
-        if (p.grad().defined()) p.mutable_grad().zero_();
-      LossSums sums;
-      if (b.size > 0) {
-        auto data = batch_data(b), known = batch_known(b);
-        auto pred = net->forward(model_input(data, known, input_index));
-        LossResult loss = r2s2_loss(pred, data, known, in_array, cfg.loss, global_sizes[step]);
-        loss.total.backward();
-        sums.add_batch(loss, weights);
-      }
-      if (group) allreduce_gradients(*group, trainable_tensors);
-      adam.step(lr);
-      ++info.global_step;
-      sums.allreduce(group.get());
-      std::vector<double> means = sums.means();
-      means.push_back(lr);
-      info.step_losses.push_back(means);
-      epoch_loss += means[0];
-      const double remaining = static_cast<double>(total_steps - info.global_step) -
-                               static_cast<double>(cfg.epochs - last_epoch) * steps_per_epoch;
-      bar.update(epoch, cfg.epochs, step + 1, steps_per_epoch, means[0], seconds_since(step_start), remaining);
-      if (!std::isfinite(means[0]))
-        throw Error("train: the loss became " + std::to_string(means[0]) + " at epoch " + std::to_string(epoch) +
-                    " step " + std::to_string(step + 1) + " (lower optimizer.lr_start or check the data)");
-    }
-    const std::vector<double> val = validate();
-    EpochRecord rec;
-    rec.epoch = epoch;
-    rec.train_loss = epoch_loss / steps_per_epoch;
-    rec.val_loss = val[0];
-    rec.val_terms.assign(val.begin() + 1, val.end());
-    rec.lr = lr;
-    rec.seconds = seconds_since(epoch_start);
-    info.epoch = epoch;
-    // Best on validation; without validation frames the latest epoch stands in.
-    const bool better = val_frames.empty() ? true : (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
-    rec.best = better;
-    info.epochs.push_back(rec);
-    if (better) {
-      info.best_epoch = epoch;
-      info.best_val_loss = val_frames.empty() ? kNaN : val[0];
-    }
-    if (lead) {
-      CheckpointData ck;
-      ck.info = info;
-      ck.model = module_state(*net);
-      ck.optimizer = adam.state();
-      ck.adam_step = adam.steps();
-      save_checkpoint(last_path, ck);
-      if (better) save_checkpoint(best_path, ck);
-      write_metrics_log(opt.out_dir + "/metrics.jsonl", info, steps_per_epoch, cfg.log_every_steps);
-      write_loss_curve(opt.out_dir + "/loss_curve.png", info, steps_per_epoch);
-    }
-    std::ostringstream msg;
-    msg << "epoch " << epoch << "/" << cfg.epochs << ": train " << rec.train_loss << ", val "
-        << (std::isfinite(rec.val_loss) ? std::to_string(rec.val_loss) : std::string("n/a")) << ", lr " << lr << ", "
-        << format_duration(rec.seconds) << (better && !val_frames.empty() ? " (best)" : "");
-    bar.finish_epoch(msg.str());
-    if (group) group->barrier();
+    double lr = 0;
+    const double train_loss = train_epoch(loop, epoch, info, bar, lr);
+    const bool better = record_epoch(loop, epoch, train_loss, lr, validation_losses(loop), epoch_start, info);
+    if (run.lead) write_epoch_files(loop, opt.out_dir, info, better);
+    bar.finish_epoch(epoch_summary(cfg, info.epochs.back(), !frames.val.empty()));
+    if (run.group) run.group->barrier();
   }
-  if (lead && file_exists(best_path) && info.epoch == cfg.epochs) export_weights(best_path, weights_path);
-  if (group) group->barrier();
+  if (run.lead && file_exists(run.best_path) && info.epoch == cfg.epochs) export_weights(run.best_path, run.weights_path);
+  if (run.group) run.group->barrier();
 
-  TrainSummary s;
-  s.parameters = info.parameters;
-  s.epochs_completed = info.epoch;
-  s.best_epoch = info.best_epoch;
-  s.best_val_loss = info.best_val_loss;
-  s.epochs = info.epochs;
-  s.step_losses = info.step_losses;
-  s.last_path = last_path;
-  s.best_path = best_path;
-  s.weights_path = file_exists(weights_path) ? weights_path : "";
-  if (talk) std::cerr << "r2s2 train: done in " << format_duration(seconds_since(run_start)) << "; best epoch " << s.best_epoch
-                      << " -> " << best_path << "\n";
+  TrainSummary s = summarise_run(info, run);
+  if (run.talk)
+    std::cerr << "r2s2 train: done in " << format_duration(seconds_since(run_start)) << "; best epoch " << s.best_epoch
+              << " -> " << run.best_path << "\n";
   return s;
 }
 

@@ -9,7 +9,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "core_seam.h"
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
@@ -277,26 +276,60 @@ std::vector<int> parse_budgets(const std::string& text) {
   return out;
 }
 
-TransferSummary run_transfer(const TransferOptions& o) {
+namespace {
+
+// The study's three datasets, checked against the options and each other.
+struct TransferData {
+  DatasetManifest sim, real_train, real_test;
+  int real_train_available = 0;  // training frames of real_train
+  bool sim_has_val = false;
+};
+
+TransferData open_transfer_data(const TransferOptions& o) {
   if (o.task != TaskKind::SuperResolution && o.task != TaskKind::Sparse)
     throw Error("transfer: the task must be superres or sparse, not " + task_name(o.task));
   if (o.out_dir.empty()) throw Error("transfer: no output directory (--out)");
   if (o.budgets.empty()) throw Error("transfer: no budgets");
   for (int b : o.budgets)
     if (b < 0) throw Error("transfer: budgets must be positive frame counts or 0 (all)");
-  const DatasetManifest sim_m = load_dataset_manifest(o.sim_dir);
-  const DatasetManifest train_m = load_dataset_manifest(o.real_train_dir);
-  const DatasetManifest test_m = load_dataset_manifest(o.real_test_dir);
-  const std::size_t ula = sim_m.radar.azimuth_ula().channels.size();
-  for (const auto* m : {&train_m, &test_m})
+  TransferData d{load_dataset_manifest(o.sim_dir), load_dataset_manifest(o.real_train_dir),
+                 load_dataset_manifest(o.real_test_dir)};
+  const std::size_t ula = d.sim.radar.azimuth_ula().channels.size();
+  for (const auto* m : {&d.real_train, &d.real_test})
     if (m->radar.azimuth_ula().channels.size() != ula)
-      throw Error("transfer: the sim radar '" + sim_m.radar.name + "' has a " + std::to_string(ula) +
+      throw Error("transfer: the sim radar '" + d.sim.radar.name + "' has a " + std::to_string(ula) +
                   "-channel ULA but the real radar '" + m->radar.name + "' has " +
                   std::to_string(m->radar.azimuth_ula().channels.size()));
-  if (test_m.frames.empty()) throw Error("transfer: " + o.real_test_dir + " has no frames");
-  const int real_train_available = static_cast<int>(train_m.frame_indices(Split::Train).size());
-  if (real_train_available == 0) throw Error("transfer: " + o.real_train_dir + " has no training frames");
-  const bool sim_has_val = !sim_m.frame_indices(Split::Validation).empty();
+  if (d.real_test.frames.empty()) throw Error("transfer: " + o.real_test_dir + " has no frames");
+  d.real_train_available = static_cast<int>(d.real_train.frame_indices(Split::Train).size());
+  if (d.real_train_available == 0) throw Error("transfer: " + o.real_train_dir + " has no training frames");
+  d.sim_has_val = !d.sim.frame_indices(Split::Validation).empty();
+  return d;
+}
+
+// A row for every baseline of r2s2 eval and for the oracle_gated reference, from one model's evaluations with
+// baselines (their rows do not depend on the model); sim_val null: no sim validation frames.
+void add_baseline_rows(const EvalSummary& real, const EvalSummary* sim_val, TransferSummary& s) {
+  s.bootstrap_resamples = real.bootstrap_resamples;
+  s.bootstrap_seed = real.bootstrap_seed;
+  for (const auto& m : real.methods) {
+    if (m.name == "model") continue;
+    TransferRow row;
+    row.model = m.name;
+    row.real = m;
+    row.sim_val = sim_val ? find_method(*sim_val, m.name) : nan_metrics(m.name);
+    s.rows.push_back(row);
+  }
+}
+
+}  // namespace
+
+TransferSummary run_transfer(const TransferOptions& o) {
+  const TransferData datasets = open_transfer_data(o);
+  const DatasetManifest& sim_m = datasets.sim;
+  const DatasetManifest& test_m = datasets.real_test;
+  const int real_train_available = datasets.real_train_available;
+  const bool sim_has_val = datasets.sim_has_val;
   make_directories(o.out_dir);
 
   TrainConfig base = o.config;
@@ -364,18 +397,9 @@ TransferSummary run_transfer(const TransferOptions& o) {
   const TrainSummary sim_run = run_training("sim_only", o.sim_dir, base, "");
   {
     const EvalSummary real = run_eval(sim_run.best_path, o.real_test_dir, "all", "baselines_real", true);
-    s.bootstrap_resamples = real.bootstrap_resamples;
-    s.bootstrap_seed = real.bootstrap_seed;
     EvalSummary simv;
     if (sim_has_val) simv = run_eval(sim_run.best_path, o.sim_dir, "val", "baselines_sim", true);
-    for (const auto& m : real.methods) {  // every baseline of r2s2 eval, and the oracle_gated reference
-      if (m.name == "model") continue;
-      TransferRow row;
-      row.model = m.name;
-      row.real = m;
-      row.sim_val = sim_has_val ? find_method(simv, m.name) : nan_metrics(m.name);
-      s.rows.push_back(row);
-    }
+    add_baseline_rows(real, sim_has_val ? &simv : nullptr, s);
   }
   add_model_row("sim_only", -1, 0, "sim_only", sim_run.best_path);
 
@@ -414,7 +438,7 @@ std::string transfer_json(const TransferSummary& s) {
   j["sim_val_groups"] = s.sim_val_groups;
   j["bootstrap"] = {{"resamples", s.bootstrap_resamples},
                     {"seed", s.bootstrap_seed},
-                    {"confidence", detail::kIntervalConfidence},
+                    {"confidence", kIntervalConfidence},
                     {"unit", "group"}};
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (const auto& r : s.rows) {

@@ -23,6 +23,8 @@ enum class ReconstructionMethod {
 // "zero_fill", "linear", "cubic", "burg", "plane_wave"; anything else throws r2s2::Error listing these.
 ReconstructionMethod parse_reconstruction(const std::string& name);
 std::string reconstruction_name(ReconstructionMethod method);
+// The name of every method in enum order, the order reports (eval's metrics.json) list the baselines in.
+const std::vector<std::string>& reconstruction_names();
 
 // How Burg's automatic order is chosen; rho_p = mean forward/backward prediction-error power at order p,
 // N = known channels in runs of >= 2.

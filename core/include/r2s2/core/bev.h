@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "r2s2/core/array.h"
+#include "r2s2/core/radar_config.h"
 
 namespace r2s2 {
 
@@ -32,5 +33,18 @@ struct BevImage {
 // azimuth axis, a non-finite map value, or bad options.
 BevImage polar_to_cartesian(const RangeAzimuthMap& ra, double range_resolution_m,
                             const std::vector<double>& azimuth_rad, const BevOptions& options);
+
+// The bird's-eye view eval and infer draw of a ULA range-Doppler cube (ULA position, range, Doppler): channel_fft
+// over the positions (nfft bins, unwindowed), power summed over Doppler, the bins that are a direction
+// (|sin az| <= 1 on fft_sine_axis) resampled by polar_to_cartesian with default options and fill NaN.
+struct UlaBirdsEye {
+  BevImage bev;
+  // The range-azimuth power the view was resampled from, as images show it: row 0 the farthest range bin;
+  // columns in increasing azimuth, from the first used bin (az_min_deg) to the last (az_max_deg).
+  RangeAzimuthMap range_azimuth;
+  double az_min_deg = 0.0, az_max_deg = 0.0;
+  double range_max_m = 0.0;  // m, range bins times the range resolution
+};
+UlaBirdsEye ula_birds_eye(const Array3<cfloat>& ula_rd, const RadarConfig& radar, int nfft);
 
 }  // namespace r2s2

@@ -41,6 +41,8 @@ struct DatasetManifest {
 };
 
 std::string dataset_manifest_path(const std::string& dataset_dir);
+// "NNNNNN": frame index as the 6-digit stem of its files (indices 0..kMaxFrameIndex, constants.h).
+std::string dataset_frame_name(int index);
 std::string dataset_frame_path(const std::string& dataset_dir, int index);   // frames/NNNNNN.adc.npy
 std::string dataset_labels_path(const std::string& dataset_dir, int index);  // frames/NNNNNN.labels.json
 

@@ -128,6 +128,10 @@ struct HeatmapSummary {
 // are drawn grey. Throws r2s2::Error on an empty map, a bad extent or range, negative power or +Inf.
 RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& options, HeatmapSummary* summary = nullptr);
 
+// 10 log10 of the largest finite value of a linear power map: HeatmapOptions::max_db that draws other maps on
+// this one's scale. 0 when no value is finite and positive (an empty or all-zero map).
+double max_power_db(const Array2<float>& power);
+
 // Simple line plot (loss curves, probability-vs-separation curves): several named series, axes, legend.
 struct LineSeries {
   std::string name;          // legend entry; empty = not listed

@@ -9,15 +9,10 @@
 //              model works on x / s and its predictions are multiplied by s. A frame with no energy uses s = 1.
 //   fixed:     every frame is divided by one constant s (normalization_scale, or the RMS of the input
 //              channels over the first training frames when 0).
-#include <atomic>
-#include <condition_variable>
+#include <cstddef>
 #include <cstdint>
-#include <exception>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "r2s2/core/array.h"
@@ -134,26 +129,13 @@ class BatchLoader {
 
   // The next batch in order; false after the last one.
   bool next(Batch& out);
-  std::size_t batch_count() const { return batches_.size(); }
+  std::size_t batch_count() const;
   // Largest number of batches that were alive at once (for tests of the memory bound).
-  std::size_t peak_alive() const { return peak_alive_; }
+  std::size_t peak_alive() const;
 
  private:
-  void worker();
-  Batch build(std::size_t index) const;
-
-  const FrameSource& source_;
-  std::vector<std::vector<LoadItem>> batches_;
-  std::size_t prefetch_;
-  CropSpec crop_;
-  const AnalyticFrames* analytic_;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::map<std::size_t, Batch> ready_;
-  std::size_t next_claim_ = 0, next_out_ = 0, alive_ = 0, peak_alive_ = 0;
-  bool stop_ = false;
-  std::exception_ptr error_;
-  std::vector<std::thread> threads_;
+  struct Impl;  // the work list, the worker threads and what they share
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace r2s2::train

@@ -8,6 +8,8 @@
 
 namespace r2s2::train {
 
+inline constexpr double kIntervalConfidence = 0.95;  // the level of every *_ci95 interval
+
 // A 95 % bootstrap confidence interval over groups (scenes) of frames; NaN where the figure is undefined.
 struct Interval {
   double lo = std::numeric_limits<double>::quiet_NaN();

@@ -1,4 +1,5 @@
-// The train seam's baselines: the eval list and the radar's TDM slots reaching the TDM-aware baselines.
+// The baselines as r2s2 eval runs them: core's, with the TDM slots of the dataset's radar (set_tdm_slots), which
+// the TDM-aware baselines need on a TDM MIMO array.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,23 +8,18 @@
 #include <vector>
 
 #include "../core/test_util.h"
-#include "core_seam.h"
+#include "r2s2/core/baselines.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/radar_config.h"
 
 namespace r2s2::train {
 namespace {
 
-TEST(BaselineSeam, EvalListsEveryCoreBaseline) {
-  const auto& names = detail::baseline_names();
-  EXPECT_EQ(names, (std::vector<std::string>{"zero_fill", "linear", "cubic", "burg", "plane_wave"}));
-}
-
 // paper-16ch: Tx 0 feeds ULA channels 0..7 and Tx 1 channels 8..15, so an odd Doppler alias leaves a pi step
 // between the halves. One cell holds such a stepped plane wave; the rest of the cube is empty (noise estimate
 // 0, the cell passes the gate). Given the radar, plane_wave finds the step and fills the cell to float
 // rounding (1e-5 covers the LS rounding bound, ~10 eps, at amplitude 1); without it the step is missed.
-TEST(BaselineSeam, RadarTdmSlotsReachPlaneWave) {
+TEST(EvalBaselines, RadarTdmSlotsReachPlaneWave) {
   const RadarConfig radar = load_radar_config(test::preset("paper-16ch"));
   const int n = 16;
   Array3<cfloat> cube(n, 3, 4, cfloat(0, 0));
@@ -36,8 +32,11 @@ TEST(BaselineSeam, RadarTdmSlotsReachPlaneWave) {
   for (int c = 6; c <= 9; ++c) known[static_cast<std::size_t>(c)] = true;
   for (int c = 6; c <= 9; ++c) cube(c, 1, 2) = truth[static_cast<std::size_t>(c)];
   Array3<cfloat> blind = cube;
-  detail::reconstruct_baseline(cube, known, "plane_wave", 1, radar);
-  detail::reconstruct_baseline(blind, known, "plane_wave", 1);
+  ReconstructionOptions with_radar, without_radar;
+  with_radar.threads = without_radar.threads = 1;
+  set_tdm_slots(with_radar, radar);
+  reconstruct_channels(cube, known, ReconstructionMethod::PlaneWave, with_radar);
+  reconstruct_channels(blind, known, ReconstructionMethod::PlaneWave, without_radar);
   constexpr double kRoundingTolerance = 1e-5;
   double blind_worst = 0;
   for (int c = 0; c < n; ++c) {
@@ -46,8 +45,9 @@ TEST(BaselineSeam, RadarTdmSlotsReachPlaneWave) {
     blind_worst = std::max(blind_worst, blind_error);
   }
   EXPECT_GT(blind_worst, 0.5);
+  // The radar's slots fit its own ULA only: on a cube of another channel count they are an error.
   Array3<cfloat> wrong(8, 3, 4, cfloat(0, 0));
-  EXPECT_THROW(detail::reconstruct_baseline(wrong, std::vector<bool>(8, true), "burg", 1, radar), Error);
+  EXPECT_THROW(reconstruct_channels(wrong, std::vector<bool>(8, true), ReconstructionMethod::Burg, with_radar), Error);
 }
 
 }  // namespace

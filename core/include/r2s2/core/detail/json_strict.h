@@ -1,10 +1,16 @@
 #pragma once
-// Strict JSON object reading shared by every r2s2 config loader (private to core's .cpp files):
-// a missing required key, a wrong type or an unknown key is an r2s2::Error naming source and key.
+// Strict JSON object reading shared by every r2s2 config loader (core, sim, train): a missing required key, a
+// wrong type or an unknown key is an r2s2::Error naming source and key.
+//
+// Internal to the r2s2 libraries, not installed: it exposes nlohmann::json, which r2s2's public headers never do.
+// A target that includes it links r2s2::core_detail (core/CMakeLists.txt), which brings nlohmann_json.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <set>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include "r2s2/core/error.h"
 
