@@ -63,7 +63,14 @@ int main(int argc, char** argv) {
     r.threads = threads;
     return r;
   }());
-  write_cube_npy(out + "/rd.npy", rdp.process(cube));
+  // The NumPy reference implements compensation but not the per-cell alias test (core tdm.h), so its
+  // comparison cube is made without disambiguation; the timed chain below keeps the default (with it).
+  {
+    RangeDopplerOptions r = o.range_doppler;
+    r.threads = threads;
+    r.disambiguate_tdm = false;
+    write_cube_npy(out + "/rd.npy", RangeDopplerProcessor(cfg, r).process(cube));
+  }
 
   // Full chain, without the bird's-eye resampling and detection angle estimation extras beyond FFT.
   // A streaming loop: the cubes and maps are reused from frame to frame.

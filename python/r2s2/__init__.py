@@ -12,6 +12,7 @@ from ._r2s2 import (  # noqa: F401
     Dataset,
     Error,
     RadarConfig,
+    RangeDopplerProcessor,
     baseline_names,
     birds_eye,
     cfar,

@@ -63,8 +63,8 @@ Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expe
     throw py::value_error(std::string(name) + ": expected a NumPy array " + expected + ", got " +
                           std::string(py::str(py::type::of(obj))));
   py::array a = py::reinterpret_borrow<py::array>(obj);
-  if (allow_real && a.dtype().is(py::dtype::of<float>())) a = a.attr("astype")("complex64");  // real samples
-  if (!a.dtype().is(py::dtype::of<std::complex<float>>()))
+  const bool real_input = allow_real && a.dtype().is(py::dtype::of<float>());  // real samples
+  if (!real_input && !a.dtype().is(py::dtype::of<std::complex<float>>()))
     throw py::value_error(std::string(name) + ": expected dtype complex64" + (allow_real ? " (or float32)" : "") + " " +
                           expected + ", got " + std::string(py::str(a.dtype())) + " (convert with .astype(numpy.complex64))");
   if (a.ndim() != 3)
@@ -73,15 +73,29 @@ Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expe
     if (want[i] >= 0 && a.shape(static_cast<py::ssize_t>(i)) != want[i])
       throw py::value_error(std::string(name) + ": expected shape " + shape_text(want) + " " + expected + ", got " +
                             shape_of(a));
-  const ComplexArray c = ComplexArray::ensure(a);  // C order (a copy only when the input is strided)
   Array3<cfloat> out(static_cast<std::size_t>(a.shape(0)), static_cast<std::size_t>(a.shape(1)),
                      static_cast<std::size_t>(a.shape(2)));
-  const cfloat* src = c.data();
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    if (!std::isfinite(src[i].real()) || !std::isfinite(src[i].imag()))
-      throw py::value_error(std::string(name) + ": element " + std::to_string(i) + " is not finite");
-    out.data()[i] = src[i];
+  // One pass: copy and check (a NaN anywhere makes the sum NaN, so the check costs one add per value).
+  float check = 0.0f;
+  if (real_input) {
+    const FloatArray c = FloatArray::ensure(a);  // C order (a copy only when the input is strided)
+    const float* src = c.data();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out.data()[i] = cfloat(src[i], 0.0f);
+      check += src[i] * 0.0f;
+    }
+  } else {
+    const ComplexArray c = ComplexArray::ensure(a);
+    const cfloat* src = c.data();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out.data()[i] = src[i];
+      check += (src[i].real() + src[i].imag()) * 0.0f;
+    }
   }
+  if (!std::isfinite(check))
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (!std::isfinite(out.data()[i].real()) || !std::isfinite(out.data()[i].imag()))
+        throw py::value_error(std::string(name) + ": element " + std::to_string(i) + " is not finite");
   return out;
 }
 
@@ -92,7 +106,9 @@ AdcCube to_adc(const py::handle& obj, const RadarConfig& radar) {
                          {radar.num_virtual_channels(), radar.waveform.chirp_loops_per_frame,
                           radar.waveform.samples_per_chirp},
                          true);
-  if (radar.waveform.sampling == Sampling::Real)
+  const bool real_input = py::isinstance<py::array>(obj) &&
+                          py::reinterpret_borrow<py::array>(obj).dtype().is(py::dtype::of<float>());
+  if (radar.waveform.sampling == Sampling::Real && !real_input)
     for (std::size_t i = 0; i < cube.size(); ++i)
       if (cube.data()[i].imag() != 0.0f)
         throw py::value_error("adc: radar '" + radar.name + "' samples real, but element " + std::to_string(i) +
@@ -226,19 +242,50 @@ void bind_radar(py::module_& m) {
       .def("__repr__", [](const RadarConfig& r) { return "<r2s2.RadarConfig '" + r.name + "'>"; });
 }
 
+RangeDopplerOptions rd_options(const std::string& range_window, const std::string& doppler_window, bool remove_dc,
+                               bool remove_static_clutter, bool compensate_tdm, bool disambiguate_tdm, int threads) {
+  RangeDopplerOptions o;
+  o.range_window = parse_window(range_window);
+  o.doppler_window = parse_window(doppler_window);
+  o.remove_dc = remove_dc;
+  o.remove_static_clutter = remove_static_clutter;
+  o.compensate_tdm = compensate_tdm;
+  o.disambiguate_tdm = disambiguate_tdm;
+  o.threads = threads;
+  return o;
+}
+
 void bind_chain(py::module_& m) {
+  // For frame after frame: windows and FFT plans are made once.
+  py::class_<RangeDopplerProcessor>(m, "RangeDopplerProcessor",
+                                    "range_doppler for a stream of frames of one radar (set up once).")
+      .def(py::init([](const RadarConfig& radar, const std::string& range_window, const std::string& doppler_window,
+                       bool remove_dc, bool remove_static_clutter, bool compensate_tdm, bool disambiguate_tdm, int threads) {
+             return std::make_unique<RangeDopplerProcessor>(
+                 radar, rd_options(range_window, doppler_window, remove_dc, remove_static_clutter, compensate_tdm,
+                                   disambiguate_tdm, threads));
+           }),
+           py::arg("radar"), py::arg("range_window") = "hann", py::arg("doppler_window") = "hann",
+           py::arg("remove_dc") = false, py::arg("remove_static_clutter") = false, py::arg("compensate_tdm") = true,
+           py::arg("disambiguate_tdm") = true, py::arg("threads") = 0)
+      .def(
+          "process",
+          [](const RangeDopplerProcessor& p, const py::handle& adc) {
+            AdcCube cube = to_adc(adc, p.radar());
+            RangeDopplerCube rd;
+            {
+              py::gil_scoped_release release;
+              rd = p.process(cube);
+            }
+            return to_numpy(std::move(rd));
+          },
+          py::arg("adc"), "As r2s2.range_doppler with this processor's radar and options.");
   m.def(
       "range_doppler",
       [](const py::handle& adc, const RadarConfig& radar, const std::string& range_window, const std::string& doppler_window,
          bool remove_dc, bool remove_static_clutter, bool compensate_tdm, bool disambiguate_tdm, int threads) {
-        RangeDopplerOptions o;
-        o.range_window = parse_window(range_window);
-        o.doppler_window = parse_window(doppler_window);
-        o.remove_dc = remove_dc;
-        o.remove_static_clutter = remove_static_clutter;
-        o.compensate_tdm = compensate_tdm;
-        o.disambiguate_tdm = disambiguate_tdm;
-        o.threads = threads;
+        const RangeDopplerOptions o = rd_options(range_window, doppler_window, remove_dc, remove_static_clutter,
+                                                 compensate_tdm, disambiguate_tdm, threads);
         AdcCube cube = to_adc(adc, radar);
         RangeDopplerCube rd;
         {
@@ -271,7 +318,14 @@ void bind_chain(py::module_& m) {
         RangeAzimuthMap map;
         {
           py::gil_scoped_release release;
-          map = range_azimuth_map(cube, radar, kind, o);
+          if (kind == BeamformerKind::Fft) {
+            // The streaming path of the C++ chain: beams into a per-thread scratch cube reused from call to
+            // call, the power map fused into the same pass.
+            thread_local RdaCube beams;
+            fft_beamform_into(cube, radar, o, beams, &map);
+          } else {
+            map = range_azimuth_map(cube, radar, kind, o);
+          }
         }
         std::vector<double> az = azimuth_axis_rad(radar, kind, o);
         return py::make_tuple(to_numpy(std::move(map)), az);
