@@ -550,8 +550,9 @@ constexpr int kMinDataSide = 128;      // pixels; smaller heat maps cannot carry
 
 }  // namespace
 
-RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, HeatmapSummary* summary) {
-  const char* where = "render_heatmap";
+namespace {
+
+void check_heatmap_inputs(const Array2<float>& values, const HeatmapOptions& opt, const char* where) {
   const std::size_t rows = values.rows(), cols = values.cols();
   if (rows == 0 || cols == 0)
     throw Error(std::string(where) + ": empty map (" + std::to_string(rows) + " x " + std::to_string(cols) + ")");
@@ -566,23 +567,15 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
   if ((opt.target_width == 0 || opt.target_height == 0) && opt.scale < 1)
     throw Error(std::string(where) + ": scale must be >= 1, got " + std::to_string(opt.scale));
   if (opt.text_scale < 0) throw Error(std::string(where) + ": text_scale must be >= 0");
-  // Pixels along an axis: the target, or `scale` per cell raised until the area is legible.
-  auto area_side = [&](std::size_t cells, int target) -> long long {
-    if (target > 0) return target;
-    const long long per_cell = std::max<long long>(
-        opt.scale, (kMinDataSide + static_cast<long long>(cells) - 1) / static_cast<long long>(cells));
-    return static_cast<long long>(cells) * per_cell;
-  };
-  const long long w_req = area_side(cols, opt.target_width), h_req = area_side(rows, opt.target_height);
-  if (w_req > kMaxPlotSide || h_req > kMaxPlotSide)
-    throw Error(std::string(where) + ": data area of " + std::to_string(w_req) + " x " + std::to_string(h_req) +
-                " pixels is too large (max " + std::to_string(kMaxPlotSide) + ")");
-  const int W = static_cast<int>(w_req), H = static_cast<int>(h_req);
+}
 
-  // Values to dB.
+// The map in dB (power input: 10 log10, 0 -> -inf), its NaN count and its largest finite value.
+std::vector<float> heatmap_db(const Array2<float>& values, const HeatmapOptions& opt, const char* where,
+                              std::size_t& nan_cells, double& data_top) {
+  const std::size_t rows = values.rows(), cols = values.cols();
   std::vector<float> db(rows * cols);
-  std::size_t nan_cells = 0;
-  double data_top = -std::numeric_limits<double>::infinity();
+  nan_cells = 0;
+  data_top = -std::numeric_limits<double>::infinity();
   for (std::size_t r = 0; r < rows; ++r)
     for (std::size_t c = 0; c < cols; ++c) {
       const float v = values(r, c);
@@ -600,6 +593,31 @@ RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, 
       db[r * cols + c] = d;
       if (std::isfinite(d)) data_top = std::max(data_top, static_cast<double>(d));
     }
+  return db;
+}
+
+}  // namespace
+
+RgbImage render_heatmap(const Array2<float>& values, const HeatmapOptions& opt, HeatmapSummary* summary) {
+  const char* where = "render_heatmap";
+  const std::size_t rows = values.rows(), cols = values.cols();
+  check_heatmap_inputs(values, opt, where);
+  // Pixels along an axis: the target, or `scale` per cell raised until the area is legible.
+  auto area_side = [&](std::size_t cells, int target) -> long long {
+    if (target > 0) return target;
+    const long long per_cell = std::max<long long>(
+        opt.scale, (kMinDataSide + static_cast<long long>(cells) - 1) / static_cast<long long>(cells));
+    return static_cast<long long>(cells) * per_cell;
+  };
+  const long long w_req = area_side(cols, opt.target_width), h_req = area_side(rows, opt.target_height);
+  if (w_req > kMaxPlotSide || h_req > kMaxPlotSide)
+    throw Error(std::string(where) + ": data area of " + std::to_string(w_req) + " x " + std::to_string(h_req) +
+                " pixels is too large (max " + std::to_string(kMaxPlotSide) + ")");
+  const int W = static_cast<int>(w_req), H = static_cast<int>(h_req);
+
+  std::size_t nan_cells = 0;
+  double data_top = 0;
+  const std::vector<float> db = heatmap_db(values, opt, where, nan_cells, data_top);
   const double top_db = !std::isnan(opt.max_db) ? opt.max_db : std::isfinite(data_top) ? data_top : 0.0;
   const double bottom_db = top_db - opt.dynamic_range_db;
 
@@ -755,8 +773,9 @@ void padded_range(double lo, double hi, double margin, double* out_lo, double* o
 
 }  // namespace
 
-RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotOptions& opt, LinePlotSummary* summary) {
-  const char* where = "render_line_plot";
+namespace {
+
+void check_line_plot_inputs(const std::vector<LineSeries>& series, const LinePlotOptions& opt, const char* where) {
   if (opt.width < 200 || opt.height < 150 || opt.width > kMaxPlotSide || opt.height > kMaxPlotSide)
     throw Error(std::string(where) + ": image size " + std::to_string(opt.width) + " x " + std::to_string(opt.height) +
                 " is outside [200, " + std::to_string(kMaxPlotSide) + "] x [150, " + std::to_string(kMaxPlotSide) +
@@ -767,12 +786,18 @@ RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotO
       throw Error(std::string(where) + ": series " + std::to_string(i) + " '" + series[i].name + "' has " +
                   std::to_string(series[i].x.size()) + " x values but " + std::to_string(series[i].y.size()) +
                   " y values");
+}
 
-  auto usable = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!opt.log_y || y > 0); };
+bool plottable(const LinePlotOptions& opt, double x, double y) {
+  return std::isfinite(x) && std::isfinite(y) && (!opt.log_y || y > 0);
+}
+
+// The data extent of every plottable point, padded; a log axis for log_y.
+void data_axes(const std::vector<LineSeries>& series, const LinePlotOptions& opt, AxisMap& xa, AxisMap& ya) {
   double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo, y_lo = x_lo, y_hi = -x_lo;
   for (const LineSeries& s : series)
     for (std::size_t i = 0; i < s.x.size(); ++i)
-      if (usable(s.x[i], s.y[i])) {
+      if (plottable(opt, s.x[i], s.y[i])) {
         const double y = opt.log_y ? std::log10(s.y[i]) : s.y[i];
         x_lo = std::min(x_lo, s.x[i]);
         x_hi = std::max(x_hi, s.x[i]);
@@ -780,7 +805,6 @@ RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotO
         y_hi = std::max(y_hi, y);
       }
   if (!std::isfinite(x_lo)) x_lo = 0, x_hi = 1, y_lo = 0, y_hi = 1;  // nothing plottable: empty unit axes
-  AxisMap xa, ya;
   padded_range(x_lo, x_hi, 0.02, &xa.lo, &xa.hi);
   padded_range(y_lo, y_hi, 0.05, &ya.lo, &ya.hi);
   if (opt.log_y) {
@@ -789,6 +813,95 @@ RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotO
     ya.hi = std::pow(10.0, ya.hi);
   }
   ya.flip = true;
+}
+
+// The plot area in pixels.
+struct LineArea {
+  int left = 0, top = 0, W = 0, H = 0;
+};
+
+// Each series' line (and markers when it has few points), anti-aliased; returns each one's coverage, for the
+// legend's placement.
+std::vector<Coverage> draw_series(RgbImage& img, const std::vector<LineSeries>& series, const LinePlotOptions& opt,
+                                  const AxisMap& xa, const AxisMap& ya, const LineArea& a, const Metrics& m,
+                                  std::vector<bool>& markers) {
+  const double half_width = 1.0 * m.scale, marker_radius = 2.5 * m.scale + 0.5;
+  std::vector<Coverage> covers;
+  for (std::size_t si = 0; si < series.size(); ++si) {
+    const LineSeries& s = series[si];
+    Coverage cov(a.left, a.top, a.W, a.H);
+    const bool with_markers = s.x.size() <= kMaxPointsWithMarkers;
+    bool have_prev = false;
+    double px = 0, py = 0;
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      if (!plottable(opt, s.x[i], s.y[i])) {
+        have_prev = false;
+        continue;
+      }
+      const double x = xa.coord(s.x[i]), y = ya.coord(s.y[i]);
+      const bool next_usable = i + 1 < s.x.size() && plottable(opt, s.x[i + 1], s.y[i + 1]);
+      if (have_prev)
+        cov.stroke(px, py, x, y, half_width);
+      else if (!next_usable)
+        cov.stroke(x, y, x, y, marker_radius);  // isolated point
+      if (with_markers) cov.stroke(x, y, x, y, marker_radius);
+      px = x;
+      py = y;
+      have_prev = true;
+    }
+    cov.paint(img, series_color(static_cast<int>(si)));
+    covers.push_back(std::move(cov));
+    markers.push_back(with_markers);
+  }
+  return covers;
+}
+
+// Legend in the inside corner where it hides the least ink.
+void draw_legend(RgbImage& img, const std::vector<LineSeries>& series, const std::vector<Coverage>& covers,
+                 const std::vector<bool>& markers, const LineArea& a, const Metrics& m) {
+  const double half_width = 1.0 * m.scale, marker_radius = 2.5 * m.scale + 0.5;
+  std::vector<std::size_t> listed;
+  int name_w = 0;
+  for (std::size_t i = 0; i < series.size(); ++i)
+    if (!series[i].name.empty()) {
+      listed.push_back(i);
+      name_w = std::max(name_w, text_width(series[i].name, m.scale));
+    }
+  const int swatch = 22 * m.scale, row_h = m.text_h + 4 * m.scale, inner = 6 * m.scale, inset = 8 * m.scale;
+  const int box_w = inner + swatch + 2 * m.gap + name_w + inner,
+            box_h = 2 * inner + static_cast<int>(listed.size()) * row_h - 4 * m.scale;
+  if (listed.empty() || box_w + 2 * inset > a.W || box_h + 2 * inset > a.H) return;
+  const int xs[2] = {a.left + a.W - inset - box_w, a.left + inset}, ys[2] = {a.top + inset, a.top + a.H - inset - box_h};
+  int best_x = xs[0], best_y = ys[0];
+  double best = std::numeric_limits<double>::infinity();
+  for (int yi = 0; yi < 2; ++yi)
+    for (int xi = 0; xi < 2; ++xi) {
+      double hidden = 0;
+      for (const Coverage& c : covers) hidden += c.sum(xs[xi], ys[yi], box_w, box_h);
+      if (hidden < best - 1e-9) best = hidden, best_x = xs[xi], best_y = ys[yi];
+    }
+  fill_rect(img, best_x, best_y, box_w, box_h, kBackground);
+  frame_rect(img, best_x, best_y, box_w, box_h, kLegendBorder);
+  for (std::size_t k = 0; k < listed.size(); ++k) {
+    const std::size_t si = listed[k];
+    const int row_top = best_y + inner + static_cast<int>(k) * row_h;
+    const int mid = row_top + m.cap_h / 2;
+    Coverage sw(best_x, best_y, box_w, box_h);
+    const double x0 = best_x + inner, x1 = x0 + swatch;
+    sw.stroke(x0, mid + 0.5, x1, mid + 0.5, half_width);
+    if (markers[si]) sw.stroke((x0 + x1) / 2, mid + 0.5, (x0 + x1) / 2, mid + 0.5, marker_radius);
+    sw.paint(img, series_color(static_cast<int>(si)));
+    draw_text(img, static_cast<int>(x1) + 2 * m.gap, row_top, series[si].name, kInk, m.scale);
+  }
+}
+
+}  // namespace
+
+RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotOptions& opt, LinePlotSummary* summary) {
+  const char* where = "render_line_plot";
+  check_line_plot_inputs(series, opt, where);
+  AxisMap xa, ya;
+  data_axes(series, opt, xa, ya);
 
   // Layout: vertical sizes depend only on text; the left margin on the y labels.
   const Metrics m(opt.width >= 1400 || opt.height >= 900 ? 2 : 1);
@@ -807,41 +920,13 @@ RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotO
   xa.origin = left;
   xa.length = W;
   const std::vector<Tick> xt = fitting_ticks(xa, std::clamp(W / 90, 3, 10), true, m.scale, 4 * m.gap, nullptr);
+  const LineArea area{left, top, W, H};
 
   RgbImage img(opt.width, opt.height, kBackground);
   for (const Tick& t : xt) fill_rect(img, xa.pixel(t.value), top, 1, H, kGridColor);
   for (const Tick& t : yt) fill_rect(img, left, ya.pixel(t.value), W, 1, kGridColor);
-
-  // Series.
-  const double half_width = 1.0 * m.scale, marker_radius = 2.5 * m.scale + 0.5;
-  std::vector<Coverage> covers;
   std::vector<bool> markers;
-  for (std::size_t si = 0; si < series.size(); ++si) {
-    const LineSeries& s = series[si];
-    Coverage cov(left, top, W, H);
-    const bool with_markers = s.x.size() <= kMaxPointsWithMarkers;
-    bool have_prev = false;
-    double px = 0, py = 0;
-    for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (!usable(s.x[i], s.y[i])) {
-        have_prev = false;
-        continue;
-      }
-      const double x = xa.coord(s.x[i]), y = ya.coord(s.y[i]);
-      const bool next_usable = i + 1 < s.x.size() && usable(s.x[i + 1], s.y[i + 1]);
-      if (have_prev)
-        cov.stroke(px, py, x, y, half_width);
-      else if (!next_usable)
-        cov.stroke(x, y, x, y, marker_radius);  // isolated point
-      if (with_markers) cov.stroke(x, y, x, y, marker_radius);
-      px = x;
-      py = y;
-      have_prev = true;
-    }
-    cov.paint(img, series_color(static_cast<int>(si)));
-    covers.push_back(std::move(cov));
-    markers.push_back(with_markers);
-  }
+  const std::vector<Coverage> covers = draw_series(img, series, opt, xa, ya, area, m, markers);
 
   // Axes.
   frame_rect(img, left, top, W, H, kAxisColor);
@@ -853,42 +938,7 @@ RgbImage render_line_plot(const std::vector<LineSeries>& series, const LinePlotO
     draw_centered(img, opt.x_label, left + W / 2, top + H + 1 + m.tick_len + m.gap + m.text_h + 2 * m.gap, m.scale,
                   false);
   if (!opt.y_label.empty()) draw_vertical(img, opt.y_label, m.pad, top + H / 2, m.scale);
-
-  // Legend in the inside corner where it hides the least ink.
-  std::vector<std::size_t> listed;
-  int name_w = 0;
-  for (std::size_t i = 0; i < series.size(); ++i)
-    if (!series[i].name.empty()) {
-      listed.push_back(i);
-      name_w = std::max(name_w, text_width(series[i].name, m.scale));
-    }
-  const int swatch = 22 * m.scale, row_h = m.text_h + 4 * m.scale, inner = 6 * m.scale, inset = 8 * m.scale;
-  const int box_w = inner + swatch + 2 * m.gap + name_w + inner,
-            box_h = 2 * inner + static_cast<int>(listed.size()) * row_h - 4 * m.scale;
-  if (!listed.empty() && box_w + 2 * inset <= W && box_h + 2 * inset <= H) {
-    const int xs[2] = {left + W - inset - box_w, left + inset}, ys[2] = {top + inset, top + H - inset - box_h};
-    int best_x = xs[0], best_y = ys[0];
-    double best = std::numeric_limits<double>::infinity();
-    for (int yi = 0; yi < 2; ++yi)
-      for (int xi = 0; xi < 2; ++xi) {
-        double hidden = 0;
-        for (const Coverage& c : covers) hidden += c.sum(xs[xi], ys[yi], box_w, box_h);
-        if (hidden < best - 1e-9) best = hidden, best_x = xs[xi], best_y = ys[yi];
-      }
-    fill_rect(img, best_x, best_y, box_w, box_h, kBackground);
-    frame_rect(img, best_x, best_y, box_w, box_h, kLegendBorder);
-    for (std::size_t k = 0; k < listed.size(); ++k) {
-      const std::size_t si = listed[k];
-      const int row_top = best_y + inner + static_cast<int>(k) * row_h;
-      const int mid = row_top + m.cap_h / 2;
-      Coverage sw(best_x, best_y, box_w, box_h);
-      const double x0 = best_x + inner, x1 = x0 + swatch;
-      sw.stroke(x0, mid + 0.5, x1, mid + 0.5, half_width);
-      if (markers[si]) sw.stroke((x0 + x1) / 2, mid + 0.5, (x0 + x1) / 2, mid + 0.5, marker_radius);
-      sw.paint(img, series_color(static_cast<int>(si)));
-      draw_text(img, static_cast<int>(x1) + 2 * m.gap, row_top, series[si].name, kInk, m.scale);
-    }
-  }
+  draw_legend(img, series, covers, markers, area, m);
 
   if (summary) {
     summary->plot_area = {left, top, W, H};

@@ -304,8 +304,10 @@ int merge_part_manifests(const std::string& out_dir) {
   return static_cast<int>(merged.frames.size());
 }
 
-SimulationSummary run_simulation(const SimulationJob& job) {
-  const auto t_run = std::chrono::steady_clock::now();
+namespace {
+
+// Checks the job and returns its frame rate (Hz): the job's, else the radar's frame period, else the default.
+double checked_frame_rate(const SimulationJob& job) {
   if (job.frames < 1) throw Error("sim: --frames must be at least 1");
   if (job.first_index < 0 || static_cast<long long>(job.first_index) + job.frames > 1000000)
     throw Error("sim: frame indices must lie in 0.." + std::to_string(kMaxFrameIndex) + " (dataset format)");
@@ -319,11 +321,12 @@ SimulationSummary run_simulation(const SimulationJob& job) {
   if (!std::isfinite(rate) || rate <= 0) throw Error("sim: frame rate must be positive");
   if (job.radar.waveform.frame_period_s > 0 && 1.0 / rate + 1e-12 < job.radar.waveform.chirp_loops_per_frame * job.radar.loop_period_s())
     throw Error("sim: frame rate " + std::to_string(rate) + " Hz is faster than the radar's chirps allow");
+  return rate;
+}
 
-  Scene scene = Scene::load(job.scene_path, job.scene_options);
-  const std::string group = job.group.empty() ? scene.name() : job.group;
-  FrameSimulator sim(scene, job.radar, job.options, job.seed);
-
+// Everything the frames depend on: a rerun with other settings is refused by comparing it.
+json simulation_provenance(const SimulationJob& job, const Scene& scene, const FrameSimulator& sim,
+                           const std::string& group, double rate) {
   json prov;
   prov["kind"] = "simulation";
   prov["tool"] = "r2s2 sim";
@@ -348,8 +351,11 @@ SimulationSummary run_simulation(const SimulationJob& job) {
   prov["scene_hardware"] = scene.scene_hardware_json().empty() || !job.options.scene_hardware
                                ? json()
                                : r2s2::detail::parse_json(scene.scene_hardware_json(), "scene hardware");
-  const std::string prov_text = prov.dump();
+  return prov;
+}
 
+// The part manifest's path; an existing part made with other settings is refused.
+std::string part_manifest_path(const SimulationJob& job, const std::string& group, const json& prov) {
   make_directories(job.out_dir + "/frames");
   make_directories(job.out_dir + "/manifests");
   char shard_tag[64];
@@ -362,10 +368,43 @@ SimulationSummary run_simulation(const SimulationJob& job) {
       throw Error(part_path + ": this dataset part was made with different settings (scene, radar, seed, options "
                   "or frames); use another --out directory or delete the part to start over");
   }
+  return part_path;
+}
+
+// Simulates and writes frame `index` (ADC, optional paths and camera, then labels last: a frame is finished
+// when its labels exist), adding its timings to the summary.
+void write_simulated_frame(const SimulationJob& job, const Scene& scene, FrameSimulator& sim, int index, double t,
+                           SimulationSummary& sum) {
+  FrameResult fr = sim.simulate(index, t, job.threads);
+  const auto tw = std::chrono::steady_clock::now();
+  write_dataset_frame(job.out_dir, job.radar, index, fr.adc);
+  const std::string stem = dataset_frame_path(job.out_dir, index).substr(0, dataset_frame_path(job.out_dir, index).size() - 8);
+  if (job.options.output.paths) write_text_atomic(stem + ".paths.json", paths_json(scene, index, fr.paths));
+  if (job.options.output.camera) detail::write_camera_frame(stem, sim.render_camera(t, job.threads));
+  write_text_atomic(dataset_labels_path(job.out_dir, index), fr.labels_json);
+  sum.write_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tw).count();
+  sum.trace_s += fr.trace.seconds;
+  sum.synthesis_s += fr.synthesis.seconds;
+  sum.hardware_s += fr.hardware_seconds;
+  sum.rays += static_cast<double>(fr.trace.rays);
+  sum.paths += static_cast<double>(fr.paths.size());
+  ++sum.frames_written;
+}
+
+}  // namespace
+
+SimulationSummary run_simulation(const SimulationJob& job) {
+  const auto t_run = std::chrono::steady_clock::now();
+  const double rate = checked_frame_rate(job);
+  Scene scene = Scene::load(job.scene_path, job.scene_options);
+  const std::string group = job.group.empty() ? scene.name() : job.group;
+  FrameSimulator sim(scene, job.radar, job.options, job.seed);
+  const json prov = simulation_provenance(job, scene, sim, group, rate);
+  const std::string part_path = part_manifest_path(job, group, prov);
 
   DatasetManifest part;
   part.radar = job.radar;
-  part.provenance_json = prov_text;
+  part.provenance_json = prov.dump();
   std::vector<int> mine;
   for (int i = 0; i < job.frames; ++i)
     if ((job.first_index + i) % job.shard_count == job.shard_index) mine.push_back(i);
@@ -398,21 +437,7 @@ SimulationSummary run_simulation(const SimulationJob& job) {
       ++sum.frames_skipped;
       ++prog.skipped;
     } else {
-      const double t = job.start_time_s + local / rate;
-      FrameResult fr = sim.simulate(index, t, job.threads);
-      const auto tw = std::chrono::steady_clock::now();
-      write_dataset_frame(job.out_dir, job.radar, index, fr.adc);
-      const std::string stem = dataset_frame_path(job.out_dir, index).substr(0, dataset_frame_path(job.out_dir, index).size() - 8);
-      if (job.options.output.paths) write_text_atomic(stem + ".paths.json", paths_json(scene, index, fr.paths));
-      if (job.options.output.camera) detail::write_camera_frame(stem, sim.render_camera(t, job.threads));
-      write_text_atomic(dataset_labels_path(job.out_dir, index), fr.labels_json);
-      sum.write_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tw).count();
-      sum.trace_s += fr.trace.seconds;
-      sum.synthesis_s += fr.synthesis.seconds;
-      sum.hardware_s += fr.hardware_seconds;
-      sum.rays += static_cast<double>(fr.trace.rays);
-      sum.paths += static_cast<double>(fr.paths.size());
-      ++sum.frames_written;
+      write_simulated_frame(job, scene, sim, index, job.start_time_s + local / rate, sum);
       ++prog.done;
       part.frames.push_back(frame_entry(local));
     }
