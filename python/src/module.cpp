@@ -307,6 +307,9 @@ void bind_chain(py::module_& m) {
         return to_numpy(extract_ula(cube, radar));
       },
       py::arg("rd"), py::arg("radar"), "The azimuth-ULA channels of a range-Doppler cube: (ULA element, range, Doppler).");
+}
+
+void bind_beamforming(py::module_& m) {
   m.def(
       "range_azimuth_map",
       [](const py::handle& rd, const RadarConfig& radar, const std::string& beamformer, int azimuth_bins, int threads) {
@@ -371,6 +374,9 @@ void bind_chain(py::module_& m) {
       },
       py::arg("cell"), py::arg("radar"), py::arg("beamformer") = "fft", py::arg("max_targets") = 1,
       "Azimuths (rad, strongest first) of up to max_targets sources in one range-Doppler cell (all virtual channels).");
+}
+
+void bind_detection(py::module_& m) {
   m.def(
       "range_doppler_power",
       [](const py::handle& rd, int threads) {
@@ -408,6 +414,9 @@ void bind_chain(py::module_& m) {
       py::arg("guard_doppler") = 2, py::arg("train_range") = 8, py::arg("train_doppler") = 4, py::arg("looks") = 1,
       py::arg("threads") = 0,
       "2-D CFAR (ca or os) on a square-law (range, Doppler) map: detected (uint8), threshold and noise maps, count.");
+}
+
+void bind_reconstruction(py::module_& m) {
   m.def(
       "reconstruct_channels",
       [](const py::handle& ula_rd, const std::vector<bool>& known, const std::string& method, const RadarConfig* radar,
@@ -717,6 +726,9 @@ PYBIND11_MODULE(_r2s2, m) {
   });
   bind_radar(m);
   bind_chain(m);
+  bind_beamforming(m);
+  bind_detection(m);
+  bind_reconstruction(m);
   bind_dataset(m);
   bind_capture(m);
   bind_models(m);
