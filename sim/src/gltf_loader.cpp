@@ -310,15 +310,8 @@ void convert_nodes(const tinygltf::Model& m, const Reader& r, SceneData& out) {
   }
   // A cycle leaves nodes that no root reaches although each has one parent.
   std::vector<bool> reached(n, false);
-  std::vector<int> stack;
-  for (int i = 0; i < n; ++i)
-    if (parent[i] < 0) stack.push_back(i);
-  while (!stack.empty()) {
-    int i = stack.back();
-    stack.pop_back();
-    reached[i] = true;
-    for (int c : out.nodes[i].children) stack.push_back(c);
-  }
+  visit_parents_first(parent, [&](int i) -> const std::vector<int>& { return out.nodes[i].children; },
+                      [&](int i) { reached[i] = true; });
   for (int i = 0; i < n; ++i)
     if (!reached[i]) r.fail(node_label(m, i) + ": is part of a cycle in the node hierarchy");
 

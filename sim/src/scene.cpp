@@ -262,12 +262,7 @@ detail::FrameTransforms Scene::Impl::evaluate(double t) const {
     local_rate[i].b = V3(dtr[0], dtr[1], dtr[2]);
   }
   // Parents before children: walk from the roots of every tree (not only the displayed scene's).
-  std::vector<int> stack;
-  for (int i = 0; i < n; ++i)
-    if (parent[i] < 0) stack.push_back(i);
-  while (!stack.empty()) {
-    int i = stack.back();
-    stack.pop_back();
+  detail::visit_parents_first(parent, [&](int i) -> const std::vector<int>& { return data.nodes[i].children; }, [&](int i) {
     if (parent[i] < 0) {
       f.world[i] = local[i];
       f.world_rate[i] = local_rate[i];
@@ -279,8 +274,7 @@ detail::FrameTransforms Scene::Impl::evaluate(double t) const {
       f.world_rate[i].a = pr.a * local[i].a + pw.a * local_rate[i].a;
       f.world_rate[i].b = pr.a * local[i].b + pw.a * local_rate[i].b + pr.b;
     }
-    for (int c : data.nodes[i].children) stack.push_back(c);
-  }
+  });
   return f;
 }
 
@@ -409,17 +403,11 @@ void mark_moving_nodes(Scene::Impl& s) {
   const auto& nodes = s.data.nodes;
   const int n = static_cast<int>(nodes.size());
   s.moving.assign(n, false);
-  std::vector<int> stack;
-  for (int i = 0; i < n; ++i)
-    if (s.parent[i] < 0) stack.push_back(i);
-  while (!stack.empty()) {
-    int i = stack.back();
-    stack.pop_back();
+  detail::visit_parents_first(s.parent, [&](int i) -> const std::vector<int>& { return nodes[i].children; }, [&](int i) {
     const auto& na = s.node_animation[i];
     s.moving[i] = (s.parent[i] >= 0 && s.moving[s.parent[i]]) || na.animation[0] >= 0 || na.animation[1] >= 0 ||
                   na.animation[2] >= 0;
-    for (int c : nodes[i].children) stack.push_back(c);
-  }
+  });
 }
 
 void find_radar_and_camera(Scene::Impl& s, const SceneOptions& options, const std::string& path) {
@@ -474,15 +462,9 @@ void assign_node_objects(Scene::Impl& s, const std::vector<int>& object_of_node)
   const auto& nodes = s.data.nodes;
   const int n = static_cast<int>(nodes.size());
   s.node_object.assign(n, 0);
-  std::vector<int> stack;
-  for (int i = 0; i < n; ++i)
-    if (s.parent[i] < 0) stack.push_back(i);
-  while (!stack.empty()) {
-    int i = stack.back();
-    stack.pop_back();
+  detail::visit_parents_first(s.parent, [&](int i) -> const std::vector<int>& { return nodes[i].children; }, [&](int i) {
     s.node_object[i] = object_of_node[i] ? object_of_node[i] : (s.parent[i] >= 0 ? s.node_object[s.parent[i]] : 0);
-    for (int c : nodes[i].children) stack.push_back(c);
-  }
+  });
 }
 
 // The ego: a marked object holding the radar node (or any node marked ego).

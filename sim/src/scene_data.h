@@ -82,4 +82,19 @@ struct SceneData {
 // the offending element on anything it cannot represent faithfully.
 SceneData load_gltf(const std::string& path);
 
+// Visits every node once, each after its parent, walking depth first from every root (a node with no
+// parent) in index order. `children(i)` lists node i's children. Nodes on a cycle are never visited.
+template <class Children, class Visit>
+void visit_parents_first(const std::vector<int>& parent, const Children& children, Visit visit) {
+  std::vector<int> stack;
+  for (int i = 0; i < static_cast<int>(parent.size()); ++i)
+    if (parent[i] < 0) stack.push_back(i);
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    visit(i);
+    for (int c : children(i)) stack.push_back(c);
+  }
+}
+
 }  // namespace r2s2::sim::detail
