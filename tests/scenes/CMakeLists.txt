@@ -1,7 +1,7 @@
 # Scene generator and glTF writer tests, plus the Khronos glTF-Validator check of generated scenes.
 file(GLOB R2S2_SCENES_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp")
 add_executable(r2s2_scenes_tests ${R2S2_SCENES_TESTS})
-target_link_libraries(r2s2_scenes_tests PRIVATE r2s2::scenes r2s2::pipeline r2s2::sim r2s2::core GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(r2s2_scenes_tests PRIVATE r2s2::scenes r2s2::core GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(r2s2_scenes_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 r2s2_warnings(r2s2_scenes_tests)
 gtest_discover_tests(r2s2_scenes_tests DISCOVERY_TIMEOUT 60

@@ -8,6 +8,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <cstdio>
+#include <cstdlib>
 
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/io_util.h"
@@ -27,7 +29,7 @@ namespace {
 std::string source_dir() { return R2S2_SOURCE_DIR; }
 
 std::filesystem::path temp_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("r2s2_scenes_" + name + "_" + std::to_string(::getpid()));
+  auto d = std::filesystem::temp_directory_path() / ("r2s2_pipeline_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -248,6 +250,51 @@ TEST(SimulatedScene, DatasetSharesOneDeviceDrawUnlessPerScene) {
   ASSERT_EQ(ps["parts"].size(), 2u);
   EXPECT_NE(ps["parts"][0]["device"]["channel_phases_deg"], ps["parts"][1]["device"]["channel_phases_deg"]);
   EXPECT_NE(ps["parts"][0]["device"]["channel_phases_deg"], prov["device"]["channel_phases_deg"]);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace r2s2::pipeline
+
+namespace r2s2::pipeline {
+namespace {
+
+// FNV-1a 64 of a file's bytes, as hex.
+std::string file_digest(const std::filesystem::path& p) {
+  const std::vector<std::uint8_t> bytes = read_binary_file(p.string());
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::uint8_t b : bytes) h = (h ^ b) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// A fixed-seed `r2s2 dataset` (3 procedural scenes x 2 frames) is pinned file by file: the generated scenes,
+// every ADC cube and every label file must keep their bytes across refactors. The manifests are left out
+// because they record the output path. After an intended change of the output, regenerate the digests with
+// R2S2_UPDATE_GOLDEN=1 and say why in the commit.
+TEST(Pipeline, FixedSeedDatasetBytesArePinned) {
+  const auto dir = temp_dir("pinned");
+  build_procedural_dataset(small_job((dir / "ds").string(), 0, 1));
+  nlohmann::ordered_json got;
+  std::vector<std::filesystem::path> files;
+  for (const char* sub : {"scenes", "frames"})
+    for (const auto& e : std::filesystem::directory_iterator(dir / "ds" / sub))
+      if (e.path().extension() == ".glb" || e.path().extension() == ".npy" ||
+          e.path().filename().string().find(".labels.json") != std::string::npos)
+        files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) got[f.parent_path().filename().string() + "/" + f.filename().string()] = file_digest(f);
+  const std::string golden = source_dir() + "/tests/pipeline/golden/small_dataset_digests.json";
+  if (std::getenv("R2S2_UPDATE_GOLDEN")) write_text_atomic(golden, got.dump(1) + "\n");
+  ASSERT_TRUE(file_exists(golden)) << golden << " is missing (R2S2_UPDATE_GOLDEN=1 writes it)";
+  const auto want = nlohmann::ordered_json::parse(read_text_file(golden));
+  EXPECT_EQ(got.size(), 3u + 6u + 6u);  // 3 scenes, 6 cubes, 6 label files
+  for (auto it = want.begin(); it != want.end(); ++it) {
+    ASSERT_TRUE(got.contains(it.key())) << it.key() << " was not written";
+    EXPECT_EQ(got[it.key()], it.value()) << it.key() << " changed";
+  }
+  EXPECT_EQ(got.size(), want.size());
   std::filesystem::remove_all(dir);
 }
 

@@ -1,0 +1,10 @@
+# What joins scenes and sim: procedural scenes simulated into datasets (r2s2::pipeline), and the pinned
+# digests of a fixed-seed dataset (golden/).
+file(GLOB R2S2_PIPELINE_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp")
+add_executable(r2s2_pipeline_tests ${R2S2_PIPELINE_TESTS})
+target_link_libraries(r2s2_pipeline_tests PRIVATE r2s2::pipeline r2s2::scenes r2s2::sim r2s2::core GTest::gtest_main
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(r2s2_pipeline_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+r2s2_warnings(r2s2_pipeline_tests)
+gtest_discover_tests(r2s2_pipeline_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
