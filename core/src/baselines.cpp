@@ -1,3 +1,5 @@
+// Channel-reconstruction baselines (baselines.h): zero fill, linear and cubic interpolation, Burg
+// extrapolation and the plane-wave fit, per range-Doppler cell of a ULA cube.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/baselines.h"
 

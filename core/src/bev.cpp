@@ -1,3 +1,4 @@
+// Bird's-eye views (bev.h): range-azimuth maps resampled onto a Cartesian ground grid.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/bev.h"
 

@@ -1,3 +1,4 @@
+// Group bootstrap confidence intervals (bootstrap.h): scenes, not frames, are the resampled unit.
 #include "r2s2/core/bootstrap.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Per-channel gain and phase calibration from a corner-reflector capture (calibration.h).
 #include "r2s2/core/constants.h"
 #include "r2s2/core/calibration.h"
 

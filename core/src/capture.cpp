@@ -1,3 +1,5 @@
+// TI capture descriptions and the DCA1000 ADC stream decoder (capture.h): sample formats, LVDS
+// lane layouts and the description's strict JSON reader.
 #include "r2s2/core/capture.h"
 
 #include <algorithm>

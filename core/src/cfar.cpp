@@ -1,3 +1,4 @@
+// 2-D CA and OS CFAR (cfar.h) with thresholds designed for the exact false-alarm probability.
 #include "r2s2/core/cfar.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// The r2s2 dataset format (dataset.h, docs/dataset.md): manifests, frame files and the split by group.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/dataset.h"
 

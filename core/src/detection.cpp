@@ -1,3 +1,4 @@
+// Target detection (detection.h): CFAR on the range-Doppler power, peak grouping and angle estimates.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/detection.h"
 

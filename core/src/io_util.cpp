@@ -1,3 +1,4 @@
+// File helpers (io_util.h): atomic writes (temporary file, then rename) and checked reads.
 #include "r2s2/core/io_util.h"
 
 #include <atomic>

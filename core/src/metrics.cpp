@@ -1,3 +1,5 @@
+// The paper's reconstruction metrics (metrics.h): L1 in both readings, PSNR, signal-cell L1 and
+// noise leak, in range-Doppler and beamformer space.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/metrics.h"
 

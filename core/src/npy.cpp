@@ -1,3 +1,4 @@
+// NumPy .npy reading and writing (npy.h), with every header field checked against the bytes present.
 #include "r2s2/core/npy.h"
 
 #include <cmath>

@@ -1,3 +1,5 @@
+// The thread policy and the static-partition parallel loop (parallel.h): results never depend on
+// the thread count.
 #include "r2s2/core/parallel.h"
 
 #include <algorithm>

@@ -1,3 +1,5 @@
+// The per-frame processing chain of `r2s2 process` (pipeline.h): range-Doppler, beamforming,
+// detection and the frame's images.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/pipeline.h"
 

@@ -1,3 +1,4 @@
+// Closed-form FMCW beat signals of ideal point scatterers (point_targets.h).
 #include "r2s2/core/constants.h"
 #include "r2s2/core/point_targets.h"
 

@@ -1,3 +1,5 @@
+// The radar description (radar_config.h): its strict JSON reader and writer, validation and the
+// derived quantities.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/radar_config.h"
 

@@ -1,3 +1,4 @@
+// Range and Doppler FFTs with TDM compensation and disambiguation (range_doppler.h).
 #include "r2s2/core/constants.h"
 #include "r2s2/core/range_doppler.h"
 

@@ -1,3 +1,4 @@
+// The self-contained HTML report of the main job and the studies (report.h).
 #include "r2s2/core/report.h"
 
 #include "r2s2/core/error.h"

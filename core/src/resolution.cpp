@@ -1,3 +1,4 @@
+// The two-target angular resolution study (resolution.h, docs/core.md).
 #include "r2s2/core/constants.h"
 #include "r2s2/core/resolution.h"
 

@@ -1,3 +1,4 @@
+// TDM-MIMO Doppler-alias disambiguation per cell (tdm.h) and the alias statistics.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/tdm.h"
 

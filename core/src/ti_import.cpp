@@ -1,3 +1,5 @@
+// TI DCA1000 recordings into r2s2 datasets (ti_import.h): packet indexing, lost-packet fill,
+// frame cutting and the resumable import.
 #include "r2s2/core/ti_import.h"
 
 #include <algorithm>

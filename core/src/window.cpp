@@ -1,3 +1,4 @@
+// FFT windows (window.h): Hann, Hamming, Blackman, Taylor and friends, normalised to unit gain.
 #include "r2s2/core/constants.h"
 #include "r2s2/core/window.h"
 

@@ -1,3 +1,4 @@
+// The README's main job (main_job.h): every stage at small scale, written into one HTML report.
 #include "r2s2/demo/main_job.h"
 
 #include <algorithm>

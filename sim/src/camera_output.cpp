@@ -1,3 +1,4 @@
+// Camera frames of the simulator written as PNG and OpenEXR beside the radar frame.
 #include "camera_output.h"
 
 #include <algorithm>

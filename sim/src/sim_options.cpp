@@ -1,3 +1,5 @@
+// Simulator options (sim_options.h): the strict JSON reader and writer of trace, synthesis and
+// hardware settings.
 #include "r2s2/sim/sim_options.h"
 
 #include "r2s2/core/detail/json_strict.h"

@@ -1,3 +1,5 @@
+// `r2s2 sim` (simulator.h): frames of one scene traced, synthesised and written as a resumable,
+// shardable dataset part.
 #include "r2s2/sim/simulator.h"
 
 #include <algorithm>

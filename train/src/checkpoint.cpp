@@ -1,3 +1,5 @@
+// Checkpoints (checkpoint.h): tensors plus strictly parsed metadata, written atomically, so a
+// crash never leaves a torn file and a resumed run restarts exactly.
 #include "checkpoint_io.h"
 #include "model.h"
 

@@ -1,3 +1,4 @@
+// The training config's strict reader and writer (config.h): every key checked, unknown keys refused.
 #include "r2s2/train/config.h"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// Analytic plane-wave frames for the curriculum (curriculum.h), through the dataset's own chain.
 #include "r2s2/train/curriculum.h"
 
 #include <algorithm>

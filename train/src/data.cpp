@@ -1,3 +1,5 @@
+// Training data (data.h): dataset frames to normalised ULA samples, crops, augmentation and the
+// bounded prefetching loader.
 #include "r2s2/train/data.h"
 
 #include <algorithm>

@@ -1,3 +1,5 @@
+// `r2s2 eval` (evaluate.h): a model and the baselines on a split, metrics with group intervals and
+// the per-frame images.
 #include "r2s2/train/evaluate.h"
 
 #include <algorithm>

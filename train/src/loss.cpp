@@ -1,3 +1,5 @@
+// The R2-S2 loss (paper eq. 4-13): reconstruction, energy and TV terms in range-Doppler and
+// beamformer space, per sample so ranks and batches add up exactly.
 #include "loss.h"
 
 #include <cmath>

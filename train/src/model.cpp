@@ -1,3 +1,5 @@
+// The networks (model.h): the paper's U-Net with channel attention and the local model, both with
+// the optional equivariant head y = W x.
 #include "model.h"
 
 #include <ATen/autocast_mode.h>

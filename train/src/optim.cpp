@@ -1,3 +1,4 @@
+// Adam with the cosine learning-rate schedule, written out so its state saves and resumes exactly.
 #include "optim.h"
 
 #include <cmath>

@@ -1,3 +1,5 @@
+// Task partitions (partition.h): which ULA channels are inputs and which are predicted, and the
+// seeded missing-channel masks.
 #include "r2s2/train/partition.h"
 
 #include <algorithm>

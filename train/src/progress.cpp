@@ -1,3 +1,4 @@
+// The training progress bar and its ETA (progress.h): a live bar on a terminal, plain lines elsewhere.
 #include "progress.h"
 
 #include <unistd.h>

@@ -1,3 +1,4 @@
+// Inference on a checkpoint (reconstructor.h): the same processing and normalisation as training.
 #include "r2s2/train/reconstructor.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Small LibTorch helpers (torch_util.h): thread settings, batch tensors without copies, CPU features.
 #include "torch_util.h"
 
 #include <cstdlib>

@@ -1,3 +1,5 @@
+// `r2s2 train` (trainer.h): the training loop, validation, checkpoints and resume, data-parallel
+// over Gloo when launched with a rendezvous.
 #include "r2s2/train/trainer.h"
 
 #include <algorithm>
