@@ -6,7 +6,8 @@ pybind11_add_module(r2s2_python MODULE src/module.cpp)
 set_target_properties(r2s2_python PROPERTIES OUTPUT_NAME _r2s2
   LIBRARY_OUTPUT_DIRECTORY "${R2S2_PYTHON_PACKAGE_DIR}"
   INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
-target_link_libraries(r2s2_python PRIVATE r2s2::core r2s2::train nlohmann_json::nlohmann_json)
+target_link_libraries(r2s2_python PRIVATE r2s2::core r2s2::scenes r2s2::sim r2s2::pipeline r2s2::train
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(r2s2_python PRIVATE R2S2_VERSION="${PROJECT_VERSION}"
   R2S2_CONFIG_DIRS="${PROJECT_SOURCE_DIR}/configs:${CMAKE_INSTALL_FULL_DATADIR}/r2s2/configs")
 r2s2_warnings(r2s2_python)

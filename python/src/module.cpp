@@ -31,6 +31,11 @@
 #include "r2s2/core/radar_config.h"
 #include "r2s2/core/range_doppler.h"
 #include "r2s2/core/window.h"
+#include "r2s2/pipeline/procedural_dataset.h"
+#include "r2s2/scenes/procedural_scene.h"
+#include "r2s2/scenes/scene_description.h"
+#include "r2s2/sim/sim_options.h"
+#include "r2s2/sim/simulator.h"
 #include "r2s2/train/config.h"
 #include "r2s2/train/data.h"
 #include "r2s2/train/partition.h"
@@ -713,6 +718,87 @@ void bind_training(py::module_& m) {
       .def_property_readonly("in_array", &TrainingSamples::in_array, "ULA positions inside the task's array.");
 }
 
+sim::SimOptions sim_options(const std::string& options_json) {
+  return options_json.empty() ? sim::SimOptions{} : sim::sim_options_from_json(options_json, "options");
+}
+
+void bind_simulation(py::module_& m) {
+  m.def(
+      "generate_scene",
+      [](const std::string& kind, std::uint64_t seed, const std::string& out, double duration_s, bool camera) {
+        scenes::ProceduralSceneOptions o;
+        o.kind = scenes::parse_scene_kind(kind);
+        o.seed = seed;
+        o.duration_s = duration_s;
+        o.camera = camera;
+        py::gil_scoped_release release;
+        const scenes::ProceduralScene s = scenes::generate_procedural_scene(o);
+        scenes::write_gltf_scene(s.scene, out);
+        return s.summary.parameters_json;
+      },
+      py::arg("kind"), py::arg("seed"), py::arg("out"), py::arg("duration_s") = 10.0, py::arg("camera") = true,
+      "Writes a seeded procedural scene (kind urban or highway) as .glb (or .gltf by the file name), as `r2s2 "
+      "scene`; returns its drawn parameters as JSON text.");
+  m.def(
+      "simulate",
+      [](const std::string& scene, const RadarConfig& radar, const std::string& out, int frames, std::uint64_t seed,
+         double frame_rate_hz, const std::string& options_json, int threads) {
+        sim::SimulationJob job;
+        job.scene_path = scene;
+        job.radar = radar;
+        job.options = sim_options(options_json);
+        job.out_dir = out;
+        job.frames = frames;
+        job.seed = seed;
+        job.frame_rate_hz = frame_rate_hz;
+        job.threads = threads;
+        sim::SimulationSummary s;
+        {
+          py::gil_scoped_release release;
+          s = sim::run_simulation(job);
+        }
+        py::dict d;
+        d["frames_written"] = s.frames_written;
+        d["frames_skipped"] = s.frames_skipped;
+        d["seconds"] = s.total_s;
+        return d;
+      },
+      py::arg("scene"), py::arg("radar"), py::arg("out"), py::arg("frames") = 1, py::arg("seed") = 0,
+      py::arg("frame_rate_hz") = 0.0, py::arg("options_json") = "", py::arg("threads") = 0,
+      "Ray-traces frames of a glTF scene into dataset `out`, as `r2s2 sim` (resumable; options_json: docs/sim.md). "
+      "Read the frames back with r2s2.Dataset(out).");
+  m.def(
+      "build_dataset",
+      [](const std::string& out, const RadarConfig& radar, int scenes, int frames_per_scene, std::uint64_t seed,
+         double validation_fraction, const std::vector<std::string>& kinds, const std::string& options_json, int threads) {
+        pipeline::ProceduralDatasetJob job;
+        job.kinds.clear();
+        for (const auto& k : kinds) job.kinds.push_back(scenes::parse_scene_kind(k));
+        job.scenes = scenes;
+        job.frames_per_scene = frames_per_scene;
+        job.radar = radar;
+        job.options = sim_options(options_json);
+        job.out_dir = out;
+        job.seed = seed;
+        job.validation_fraction = validation_fraction;
+        job.threads = threads;
+        pipeline::ProceduralDatasetSummary s;
+        {
+          py::gil_scoped_release release;
+          s = pipeline::build_procedural_dataset(job);
+        }
+        py::dict d;
+        d["frames_written"] = s.frames_written;
+        d["frames_skipped"] = s.frames_skipped;
+        d["validation_scenes"] = s.validation_scenes;
+        return d;
+      },
+      py::arg("out"), py::arg("radar"), py::arg("scenes"), py::arg("frames_per_scene"), py::arg("seed") = 0,
+      py::arg("validation_fraction") = 0.2, py::arg("kinds") = std::vector<std::string>{"urban", "highway"},
+      py::arg("options_json") = "", py::arg("threads") = 0,
+      "Procedural scenes simulated into one dataset split by scene, as `r2s2 dataset` (resumable).");
+}
+
 PYBIND11_MODULE(_r2s2, m) {
   m.doc() = "r2s2: learned radar super-resolution (R2-S2); the C++ core on NumPy arrays.";
   m.attr("__version__") = R2S2_VERSION;
@@ -733,6 +819,7 @@ PYBIND11_MODULE(_r2s2, m) {
   bind_capture(m);
   bind_models(m);
   bind_training(m);
+  bind_simulation(m);
 }
 
 }  // namespace r2s2::python

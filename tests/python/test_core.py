@@ -127,3 +127,15 @@ def test_strided_input_is_accepted(radar):
     wide[:, :, ::2] = adc
     view = wide[:, :, ::2]  # not C-contiguous
     assert np.array_equal(r2s2.range_doppler(view, radar), r2s2.range_doppler(adc, radar))
+
+
+def test_stubs_name_every_exported_function():
+    """The .pyi stubs editors complete from list every public name the module exports."""
+    import ast
+    import os
+    stub = os.path.join(os.path.dirname(r2s2.__file__), "__init__.pyi")
+    tree = ast.parse(open(stub).read())
+    stubbed = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    stubbed |= {t.id for n in tree.body if isinstance(n, (ast.AnnAssign,)) for t in [n.target]}
+    exported = {n for n in dir(r2s2) if not n.startswith("_") and n not in ("torch",)}
+    assert exported - stubbed == set()

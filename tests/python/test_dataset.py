@@ -41,3 +41,29 @@ def test_range_doppler_equals_the_cli(dataset, radar, tool, tmp_path):
     ours = r2s2.range_doppler(np.load(frame), radar, threads=2)
     assert cli.shape == ours.shape
     assert np.array_equal(cli, ours)  # one code path: identical bits
+
+
+def test_scene_and_simulation_equal_the_cli(radar, tool, tmp_path):
+    glb = str(tmp_path / "u.glb")
+    params = r2s2.generate_scene("urban", 5, glb, duration_s=2.0)
+    assert "traffic" in params or "seed" in params
+    cli_glb = str(tmp_path / "cli.glb")
+    subprocess.run([tool, "scene", "--kind", "urban", "--seed", "5", "--duration", "2", "--out", cli_glb],
+                   check=True, capture_output=True)
+    assert open(glb, "rb").read() == open(cli_glb, "rb").read()
+    opts = '{"trace": {"ray_spacing_deg": 2.0, "max_bounces": 1}}'
+    out = str(tmp_path / "sim")
+    s = r2s2.simulate(glb, radar, out, frames=2, seed=3, options_json=opts, threads=2)
+    assert s["frames_written"] == 2
+    ds = r2s2.Dataset(out)
+    assert len(ds) == 2 and ds[0]["labels"] is not None
+    opts_path = tmp_path / "opts.json"
+    opts_path.write_text(opts)
+    radar_path = str(tmp_path / "radar.json")
+    radar.save(radar_path)
+    cli_out = str(tmp_path / "cli_sim")
+    subprocess.run([tool, "sim", "--scene", glb, "--radar", radar_path, "--out", cli_out, "--frames", "2", "--seed", "3",
+                    "--options", str(opts_path), "--threads", "2", "--quiet"], check=True, capture_output=True)
+    for i in range(2):
+        name = "frames/%06d.adc.npy" % i
+        assert open(os.path.join(out, name), "rb").read() == open(os.path.join(cli_out, name), "rb").read()
