@@ -50,7 +50,8 @@ void add_dataset(CLI::App& app) {
   cmd->add_option("--out", a->out, "Dataset directory (a rerun resumes)")->required();
   cmd->add_option("--seed", a->seed, "Dataset seed: scene and frame seeds derive from it")->capture_default_str();
   cmd->add_option("--shard", a->shard, "Simulate shard i of n (frames with index % n == i)")->capture_default_str();
-  cmd->add_option("--frame-rate", a->frame_rate, "Frames per second of scene time (default 1/frame_period_s, or 10)");
+  cmd->add_option("--frame-rate", a->frame_rate, "Frames per second of scene time (default 1/frame_period_s, or 10)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--val-fraction", a->val_fraction, "Share of scenes in the validation split")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   cmd->add_option("--options", a->options, "Simulator options JSON (docs/sim.md)")->check(CLI::ExistingFile);

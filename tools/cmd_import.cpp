@@ -30,7 +30,7 @@ void add_import(CLI::App& app) {
   cmd->add_option("--calibration", a->calibration, "Channel calibration JSON (r2s2 calibrate) applied to every frame")
       ->check(CLI::ExistingFile);
   cmd->add_option("--first-frame", a->first_frame, "First recording frame to import")->capture_default_str();
-  cmd->add_option("--frames", a->frames, "Number of frames to import (-1 = all)")->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Number of frames to import (at least 1; -1 = all)")->capture_default_str();
   cmd->add_option("--validation-fraction", a->validation_fraction, "Share of frames (the tail) held out for validation")
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Split seed")->capture_default_str();

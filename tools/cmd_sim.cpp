@@ -38,7 +38,8 @@ void add_sim(CLI::App& app) {
   cmd->add_option("--out", a->out, "Dataset directory (created; a rerun resumes)")->required();
   cmd->add_option("--frames", a->frames, "Frames to simulate")->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "Dataset seed; frame seeds derive from it and the frame index");
-  cmd->add_option("--frame-rate", a->frame_rate, "Frames per second of scene time (default 1/frame_period_s, or 10)");
+  cmd->add_option("--frame-rate", a->frame_rate, "Frames per second of scene time (default 1/frame_period_s, or 10)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--start-time", a->start_time, "Scene time of the first frame in seconds (default 0)");
   cmd->add_option("--first-index", a->first_index, "Dataset index of the first frame (default 0)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--shard", a->shard, "Simulate shard i of n (frames with index % n == i), e.g. 3/16");

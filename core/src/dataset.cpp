@@ -165,6 +165,7 @@ DatasetManifest merge_dataset_manifests(const std::vector<DatasetManifest>& shar
 void assign_splits_by_group(DatasetManifest& m, double validation_fraction, unsigned long long seed) {
   if (!(validation_fraction >= 0.0 && validation_fraction < 1.0))
     throw Error("split: validation fraction must be in [0, 1)");
+  if (m.frames.empty()) throw Error("split: the dataset has no frames to split");
   std::vector<std::string> groups;
   for (const auto& f : m.frames)
     if (std::find(groups.begin(), groups.end(), f.group) == groups.end()) groups.push_back(f.group);

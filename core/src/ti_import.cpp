@@ -246,6 +246,9 @@ ImportSummary import_capture(const CaptureDescription& capture, const std::strin
     throw Error("import: validation fraction must be in [0, 1) (got " + std::to_string(options.validation_fraction) + ")");
   const CaptureRecording rec(capture, options.input_dir);
 
+  if (options.max_frames == 0 || options.max_frames < -1)
+    throw Error("import: frame count " + std::to_string(options.max_frames) + " for capture '" + capture.name +
+                "' must be at least 1, or -1 for every remaining frame");
   const int total = rec.complete_frames();
   if (options.first_frame < 0 || options.first_frame >= total)
     throw Error("import: first frame " + std::to_string(options.first_frame) + " is outside the " +

@@ -101,6 +101,8 @@ ProceduralDatasetSummary build_procedural_dataset(const ProceduralDatasetJob& jo
   if (static_cast<long long>(job.scenes) * job.frames_per_scene > kMaxFrameIndex)
     throw Error("dataset: more than " + std::to_string(kMaxFrameIndex) +
                 " frames do not fit the dataset's 6-digit frame names");
+  if (!std::isfinite(job.frame_rate_hz) || job.frame_rate_hz < 0)
+    throw Error("dataset: frame rate " + std::to_string(job.frame_rate_hz) + " Hz must be positive (0 = the radar's frame period)");
   const double rate = job.frame_rate_hz > 0 ? job.frame_rate_hz
                       : job.radar.waveform.frame_period_s > 0 ? 1.0 / job.radar.waveform.frame_period_s
                                                               : 10.0;

@@ -318,6 +318,8 @@ double checked_frame_rate(const SimulationJob& job) {
                 " is invalid (need 0 <= i < n)");
   if (job.out_dir.empty()) throw Error("sim: no output directory");
   job.radar.validate();
+  if (!std::isfinite(job.frame_rate_hz) || job.frame_rate_hz < 0)
+    throw Error("sim: frame rate " + std::to_string(job.frame_rate_hz) + " Hz must be positive (0 = the radar's frame period)");
   double rate = job.frame_rate_hz;
   if (rate <= 0) rate = job.radar.waveform.frame_period_s > 0 ? 1.0 / job.radar.waveform.frame_period_s : kDefaultFrameRate_hz;
   if (!std::isfinite(rate) || rate <= 0) throw Error("sim: frame rate must be positive");

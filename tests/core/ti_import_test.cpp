@@ -146,6 +146,28 @@ TEST(TiImport, WritesADatasetAndResumes) {
   fs::remove_all(b.dir);
 }
 
+// Regression (issue 15): --frames 0 crashed in the split of an empty frame list, and -2 was taken as "all".
+TEST(TiImport, FrameCountsOtherThanAllOrPositiveAreRefused) {
+  Bench b = make_bench("import_counts", 3, 40);
+  write_plain_files(b, {1000});
+  const CaptureDescription c = load(b);
+  for (int bad : {0, -2}) {
+    ImportOptions o;
+    o.max_frames = bad;
+    try {
+      import_capture(c, b.dir + "/ds", o);
+      ADD_FAILURE() << "frame count " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("frame count " + std::to_string(bad)), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("'bench'"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(b.dir + "/ds/manifest.json"));  // nothing written
+  DatasetManifest empty;
+  EXPECT_THROW(assign_splits_by_group(empty, 0.2, 1), Error);
+  fs::remove_all(b.dir);
+}
+
 TEST(TiImport, CalibrationIsAppliedAndChecked) {
   Bench b = make_bench("import_cal", 1, 0);
   write_plain_files(b, {});

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <filesystem>
 
 #include "r2s2/core/dataset.h"
@@ -173,6 +175,27 @@ TEST(Determinism, DatasetFilesAreIdenticalWithOneAndTwoThreads) {
   for (int i = 0; i < 2; ++i) {
     EXPECT_EQ(bytes(dataset_frame_path(one.out_dir, i)), bytes(dataset_frame_path(two.out_dir, i)));
     EXPECT_EQ(bytes(dataset_labels_path(one.out_dir, i)), bytes(dataset_labels_path(two.out_dir, i)));
+  }
+}
+
+}  // namespace
+}  // namespace r2s2::sim
+
+namespace r2s2::sim {
+namespace {
+
+// Regression (issue 15): a negative or non-finite frame rate was silently replaced by the default.
+TEST(Dataset, NegativeOrNonFiniteFrameRatesAreRefused) {
+  test::ScratchDir dir("bad_rate");
+  for (double bad : {-5.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+    SimulationJob job = small_job(dir, small_scene(dir));
+    job.frame_rate_hz = bad;
+    try {
+      run_simulation(job);
+      ADD_FAILURE() << "frame rate " << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("frame rate"), std::string::npos) << e.what();
+    }
   }
 }
 
