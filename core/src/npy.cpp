@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <regex>
 
 #include "r2s2/core/error.h"
@@ -71,13 +72,38 @@ NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source
   if (m[1] == "True") throw Error(source + ": Fortran-ordered arrays are not supported; save with C order");
   if (!std::regex_search(header, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)")))
     throw Error(source + ": malformed .npy header (no shape)");
-  std::string dims = m[1];
-  std::regex int_re("\\s*(\\d+)\\s*,?");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), int_re); it != std::sregex_iterator(); ++it)
-    out.shape.push_back(static_cast<std::size_t>(std::stoull((*it)[1])));
+  // Each dimension is a non-negative decimal integer; their product must not overflow before it is compared
+  // with the bytes actually present (a hostile header must not turn into a huge allocation).
+  const std::string dims = m[1];
+  const std::string shape_text = "(" + dims + ")";
+  std::size_t elements = 1;
+  bool overflow = false;
+  std::size_t pos = 0;
+  while (pos <= dims.size()) {
+    const std::size_t comma = std::min(dims.find(',', pos), dims.size());
+    std::string token = dims.substr(pos, comma - pos);
+    token.erase(0, token.find_first_not_of(" \t"));
+    token.erase(token.find_last_not_of(" \t") + 1);
+    pos = comma + 1;
+    if (token.empty()) {
+      if (comma == dims.size()) break;  // the trailing comma of a 1-tuple, or an empty shape
+      throw Error(source + ": malformed .npy shape " + shape_text + " (empty dimension)");
+    }
+    if (token.find_first_not_of("0123456789") != std::string::npos)
+      throw Error(source + ": .npy shape " + shape_text + " has dimension '" + token +
+                  "'; dimensions must be non-negative integers");
+    if (token.size() > 19) throw Error(source + ": .npy shape " + shape_text + ": dimension " + token + " is too large");
+    const std::size_t d = static_cast<std::size_t>(std::stoull(token));
+    if (d != 0 && elements > std::numeric_limits<std::size_t>::max() / d) overflow = true;
+    elements *= d;
+    out.shape.push_back(d);
+  }
   const std::size_t data_start = header_start + header_len;
-  const std::size_t expected = out.element_count() * dtype_size(out.dtype);
   const std::size_t found = f.size() - data_start;
+  if (overflow || elements > std::numeric_limits<std::size_t>::max() / dtype_size(out.dtype))
+    throw Error(source + ": .npy shape " + shape_text + " claims more data than any file can hold (" +
+                std::to_string(found) + " bytes after the header)");
+  const std::size_t expected = elements * dtype_size(out.dtype);
   if (found < expected)
     throw Error(source + ": truncated data: expected " + std::to_string(expected) + " bytes, found " +
                 std::to_string(found));

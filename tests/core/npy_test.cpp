@@ -89,6 +89,18 @@ TEST(Npy, BadFilesGiveClearErrors) {
   write_text_atomic(tmp("noshape.npy"), noshape);
   expect_error_containing(tmp("noshape.npy"), "no shape");
   expect_error_containing(tmp("missing.npy"), "cannot open");
+  // Regression (issue 15): hostile shapes. The header keeps its length: the padding shrinks as the shape grows.
+  auto with_shape = [&](const std::string& name, const std::string& shape) {
+    std::string t = text;
+    t.replace(t.find("(4, 4)"), 6, shape);
+    t.erase(t.rfind('\n') - (shape.size() - 6), shape.size() - 6);
+    write_text_atomic(tmp(name), t);
+    return tmp(name);
+  };
+  expect_error_containing(with_shape("neg.npy", "(-4, 4)"), "dimension '-4'");              // was read as positive
+  expect_error_containing(with_shape("huge.npy", "(1099511627776, 4)"), "expected 17592186044416 bytes");  // 2^40: was "got 0"
+  expect_error_containing(with_shape("wrap.npy", "(4294967296, 4294967296, 16)"), "claims more data");  // overflow
+  expect_error_containing(with_shape("word.npy", "(4, x4)"), "dimension 'x4'");
   // A 2-D array is not a cube, and NaNs are rejected.
   EXPECT_THROW(read_cube_npy(tmp("ok.npy")), Error);
   Array3<cfloat> nan(1, 1, 2);
