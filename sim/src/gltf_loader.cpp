@@ -14,6 +14,11 @@
 namespace r2s2::sim::detail {
 namespace {
 
+// Elements one accessor may hold: 2^26 (67 million) bounds one accessor's decoded copy (doubles, at most 4
+// components) to 2 GiB; raise it here for larger meshes.
+constexpr std::size_t kMaxAccessorElements = std::size_t(1) << 26;
+
+
 // Extensions a file may list as required. KHR_mesh_quantization only widens the accessor types, which
 // read_accessor handles; the others change only how a surface looks to a camera, never its geometry.
 const std::set<std::string> kSupportedRequiredExtensions = {
@@ -57,18 +62,29 @@ class Reader {
       fail(name + ": must hold floats (or normalised integers with KHR_mesh_quantization)");
     if (components_out) *components_out = comps;
     const std::size_t count = a.count;
-    std::vector<double> out(count * static_cast<std::size_t>(comps), 0.0);
+    // Claimed sizes are checked against the bytes present before anything is allocated: a small file whose
+    // accessor claims a billion elements must fail here, not in the allocator.
+    if (count > kMaxAccessorElements)
+      fail(name + ": claims " + std::to_string(count) + " elements, more than the loader's limit of " +
+           std::to_string(kMaxAccessorElements) + " per accessor");
+    const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
+    const std::uint8_t* base = nullptr;
+    std::size_t stride = elem;
     if (a.bufferView >= 0) {
-      const std::size_t elem = static_cast<std::size_t>(comps) * static_cast<std::size_t>(csize);
-      const std::uint8_t* base = view_data(a.bufferView, name);
+      base = view_data(a.bufferView, name);
       const tinygltf::BufferView& bv = m_.bufferViews[a.bufferView];
-      const std::size_t stride = bv.byteStride ? bv.byteStride : elem;
+      stride = bv.byteStride ? bv.byteStride : elem;
       if (stride < elem) fail(name + ": byteStride " + std::to_string(stride) + " is smaller than one element (" +
                               std::to_string(elem) + " bytes)");
-      if (count > 0 && a.byteOffset + (count - 1) * stride + elem > bv.byteLength)
+      const bool fits = count == 0 || (a.byteOffset <= bv.byteLength && elem <= bv.byteLength - a.byteOffset &&
+                                       (count - 1) <= (bv.byteLength - a.byteOffset - elem) / stride);
+      if (!fits)
         fail(name + ": " + std::to_string(count) + " elements at offset " + std::to_string(a.byteOffset) +
              " run past the end of bufferView " + std::to_string(a.bufferView) + " (" + std::to_string(bv.byteLength) +
              " bytes)");
+    }
+    std::vector<double> out(count * static_cast<std::size_t>(comps), 0.0);
+    if (a.bufferView >= 0) {
       for (std::size_t i = 0; i < count; ++i)
         for (int c = 0; c < comps; ++c)
           out[i * comps + c] = component(base + a.byteOffset + i * stride + static_cast<std::size_t>(c * csize),

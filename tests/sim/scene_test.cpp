@@ -244,6 +244,21 @@ TEST(Scene, MalformedFilesGiveClearErrors) {
     std::string e = error_of([&] { Scene::load(dir.file("overrun.gltf")); });
     EXPECT_FALSE(e.empty());
   }
+  // Regression (issue 15): a small file whose accessor claims 1e9 elements made the loader allocate 24 GB
+  // before its range check. Both the position and the index accessors must fail before allocating.
+  for (const char* attr : {"POSITION", "indices"}) {
+    test::GltfBuilder b;
+    int m = b.plate(1, 1, -1);
+    const json& prim = b.doc()["meshes"][m]["primitives"][0];
+    const int acc = std::string(attr) == "indices" ? prim["indices"].get<int>() : prim["attributes"]["POSITION"].get<int>();
+    b.doc()["accessors"][acc]["count"] = 1000000000;
+    b.node("n", m);
+    b.node("radar");
+    b.write(dir.file("claims.gltf"));
+    std::string e = error_of([&] { Scene::load(dir.file("claims.gltf")); });
+    EXPECT_NE(e.find("1000000000"), std::string::npos) << attr << ": " << e;
+    EXPECT_NE(e.find("claims.gltf"), std::string::npos) << e;
+  }
 }
 
 TEST(Scene, MissingRadarNodeIsAClearError) {
