@@ -190,6 +190,18 @@ void RadarConfig::validate() const {
                          num(va[j].rx) + ") coincide");
     }
 
+  // Resource and plausibility limits, checked before anything sized by the radar is allocated.
+  if (w.sample_rate_hz > kMaxSampleRate_hz)
+    bad("waveform.sample_rate_hz", num(w.sample_rate_hz) + " Hz is above the limit of " + num(kMaxSampleRate_hz) +
+                                       " Hz (no FMCW radar ADC samples faster)");
+  const double frame_samples = static_cast<double>(va.size()) * w.chirp_loops_per_frame * w.samples_per_chirp;
+  if (frame_samples > static_cast<double>(kMaxAdcSamplesPerFrame))
+    bad("waveform.samples_per_chirp", "a frame of " + num(static_cast<double>(va.size())) + " virtual channels x " +
+                                          num(w.chirp_loops_per_frame) + " chirps x " + num(w.samples_per_chirp) +
+                                          " samples exceeds the limit of " +
+                                          num(static_cast<double>(kMaxAdcSamplesPerFrame)) +
+                                          " ADC samples per frame (kMaxAdcSamplesPerFrame, core/radar_config.h)");
+
   if (!(antenna.azimuth_fov_deg > 0 && antenna.azimuth_fov_deg <= 180))
     bad("antenna.azimuth_fov_deg", "must be in (0, 180] (got " + num(antenna.azimuth_fov_deg) + ")");
   if (!(antenna.elevation_fov_deg > 0 && antenna.elevation_fov_deg <= 180))

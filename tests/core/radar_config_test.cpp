@@ -125,6 +125,14 @@ TEST(RadarConfig, BadInputsNameKeyAndReason) {
   expect_error(edit("waveform.idle_time_us", "1e-6"), "'waveform.idle_time_us': is not a known key");
   expect_error(edit("array.tx_positions_m", "[[0, 0]]"), "array.tx_positions_m");
   expect_error(edit("array.tx_positions_m", "[[0,0,0],[0,0,0],[0.001,0,0]]"), "coincide");
+  // Regression (issue 15): sizes and rates far beyond any radar fail with the limit, not with bad_alloc.
+  {
+    nlohmann::json doc = nlohmann::json::parse(edit("waveform.samples_per_chirp", "1000000000"));
+    doc["waveform"]["ramp_end_time_s"] = 1000.0;  // so that only the size is wrong
+    doc["waveform"]["frame_period_s"] = 0.0;
+    expect_error(doc.dump(), "ADC samples per frame (kMaxAdcSamplesPerFrame");
+  }
+  expect_error(edit("waveform.sample_rate_hz", "1e308"), "is above the limit");
   std::string text = read_text_file(test::preset("awr1843-usrr"));
   RadarConfig c = radar_config_from_json(text, "ok");
   c.array.tx_positions_m[2] = c.array.tx_positions_m[0];

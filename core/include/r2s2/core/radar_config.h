@@ -66,6 +66,13 @@ struct UniformLine {
   double spacing_m = 0.0;     // element spacing
 };
 
+// Limits RadarConfig::validate enforces, so that a mistyped size fails with a message instead of an
+// allocation: 2^28 ADC samples per frame is 2 GiB as complex64, 85x the largest preset (ti-cascade-12x16,
+// 3.1 million);
+// raise it here for larger radars. No FMCW radar ADC samples faster than 100 GHz.
+constexpr long long kMaxAdcSamplesPerFrame = 1LL << 28;
+constexpr double kMaxSampleRate_hz = 1e11;
+
 struct RadarConfig {
   std::string name;
   Waveform waveform;
