@@ -675,14 +675,7 @@ class TrainingSamples {
       const RangeDopplerCube cube = source_.ula_range_doppler(frame);
       const std::vector<bool> known = partition_.known_mask(train::mask_seed(config_.seed, epoch, frame));
       const double divisor = train::normalization_divisor(cube, known, source_.normalization());
-      b.size = 1;
-      b.channels = partition_.ula_channels;
-      b.range_bins = static_cast<int>(cube.dim(1));
-      b.doppler_bins = static_cast<int>(cube.dim(2));
-      b.data.assign(static_cast<std::size_t>(b.channels) * 2 * cube.dim(1) * cube.dim(2), 0.0f);
-      b.known.assign(static_cast<std::size_t>(b.channels), 0.0f);
-      b.scale.assign(1, 1.0);
-      b.frames.assign(1, 0);
+      b = train::empty_batch(1, partition_.ula_channels, static_cast<int>(cube.dim(1)), static_cast<int>(cube.dim(2)));
       train::fill_batch_slot(b, 0, cube, known, divisor, frame);
     }
     auto* data = new std::vector<float>(std::move(b.data));

@@ -15,11 +15,7 @@
 namespace r2s2::train {
 namespace {
 
-Partition superres(int n = 16) {
-  TaskConfig t;
-  t.input_count = 4;
-  return make_partition(t, n);
-}
+using test::superres;
 
 // One wave, one cell, a fixed SNR: every draw is then a single plane wave whose position we can check.
 CurriculumConfig single_wave(double snr_db) {

@@ -13,11 +13,7 @@
 namespace r2s2::train {
 namespace {
 
-Partition superres(int n = 16) {
-  TaskConfig t;
-  t.input_count = 4;
-  return make_partition(t, n);
-}
+using test::superres;
 
 class DataTest : public ::testing::Test {
  protected:

@@ -13,6 +13,7 @@
 #include "../core/test_util.h"
 #include "r2s2/core/dataset.h"
 #include "r2s2/core/radar_config.h"
+#include "r2s2/train/partition.h"
 
 namespace r2s2::test {
 
@@ -109,6 +110,13 @@ inline train::TrainConfig tiny_train_config(std::uint64_t seed, int epochs) {
 }
 
 // The run the data-parallel test makes in one process and in two (ddp_worker.cpp).
+// The paper's super-resolution partition: the central 4 of n ULA channels in.
+inline train::Partition superres(int n = 16) {
+  train::TaskConfig t;
+  t.input_count = 4;
+  return train::make_partition(t, n);
+}
+
 inline train::TrainConfig ddp_config() { return tiny_train_config(21, 2); }
 
 }  // namespace r2s2::test

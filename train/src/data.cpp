@@ -157,6 +157,20 @@ RangeDopplerCube crop_cube(const RangeDopplerCube& cube, const CropWindow& w) {
   return out;
 }
 
+Batch empty_batch(int size, int channels, int range_bins, int doppler_bins) {
+  Batch b;
+  b.size = size;
+  b.channels = channels;
+  b.range_bins = range_bins;
+  b.doppler_bins = doppler_bins;
+  const std::size_t plane = static_cast<std::size_t>(range_bins) * doppler_bins;
+  b.data.assign(static_cast<std::size_t>(size) * channels * 2 * plane, 0.0f);
+  b.known.assign(static_cast<std::size_t>(size) * channels, 0.0f);
+  b.scale.assign(size, 1.0);
+  b.frames.assign(size, 0);
+  return b;
+}
+
 void fill_batch_slot(Batch& b, int slot, const RangeDopplerCube& cube, const std::vector<bool>& known,
                      double divisor, int frame_index) {
   if (static_cast<int>(cube.dim(0)) != b.channels || static_cast<int>(cube.dim(1)) != b.range_bins ||
@@ -278,16 +292,9 @@ std::size_t BatchLoader::peak_alive() const {
 
 Batch BatchLoader::Impl::build(std::size_t index) const {
   const auto& items = batches[index];
-  Batch b;
-  b.size = static_cast<int>(items.size());
-  b.channels = source.partition().ula_channels;
-  b.range_bins = crop.range_bins > 0 ? std::min(crop.range_bins, source.range_bins()) : source.range_bins();
-  b.doppler_bins = crop.doppler_bins > 0 ? std::min(crop.doppler_bins, source.doppler_bins()) : source.doppler_bins();
-  const std::size_t plane = static_cast<std::size_t>(b.range_bins) * b.doppler_bins;
-  b.data.assign(static_cast<std::size_t>(b.size) * b.channels * 2 * plane, 0.0f);
-  b.known.assign(static_cast<std::size_t>(b.size) * b.channels, 0.0f);
-  b.scale.assign(b.size, 1.0);
-  b.frames.assign(b.size, 0);
+  Batch b = empty_batch(static_cast<int>(items.size()), source.partition().ula_channels,
+                        crop.range_bins > 0 ? std::min(crop.range_bins, source.range_bins()) : source.range_bins(),
+                        crop.doppler_bins > 0 ? std::min(crop.doppler_bins, source.doppler_bins()) : source.doppler_bins());
   for (int i = 0; i < b.size; ++i) {
     const LoadItem& it = items[i];
     RangeDopplerCube cube = it.analytic_seed != 0 ? analytic_ula_range_doppler(source, *analytic, it.analytic_seed)

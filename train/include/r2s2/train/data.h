@@ -73,6 +73,9 @@ struct Batch {
   std::vector<int> frames;    // (size): dataset frame index of each sample
 };
 
+// A batch of `size` zeroed samples of the given shape, its buffers sized for fill_batch_slot.
+Batch empty_batch(int size, int channels, int range_bins, int doppler_bins);
+
 // Writes one normalised sample into slot `slot` of a batch whose buffers are already sized.
 void fill_batch_slot(Batch& batch, int slot, const RangeDopplerCube& ula_rd, const std::vector<bool>& known,
                      double divisor, int frame_index);
