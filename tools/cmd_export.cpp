@@ -1,5 +1,6 @@
 // `r2s2 export-weights`: a checkpoint's model weights as a torch.load-able {name: tensor} dict.
 // `r2s2 export-model`: the checkpoint without its optimizer state, the inference form models/ ships.
+// `r2s2 upgrade-checkpoint`: a version-1 checkpoint rewritten with the checksum the current version carries.
 #include <iostream>
 
 #include "command.h"
@@ -34,7 +35,21 @@ void add_export_model(CLI::App& app) {
   });
 }
 
+void add_upgrade(CLI::App& app) {
+  auto* cmd = app.add_subcommand("upgrade-checkpoint",
+                                 "Rewrite a version-1 checkpoint (no checksum) as the current version, with a checksum");
+  auto model = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  cmd->add_option("--model", *model, "Checkpoint you trust (version 1 carries nothing to verify)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", *out, "Output checkpoint (.pt); may equal --model")->required();
+  cmd->callback([model, out] {
+    train::upgrade_checkpoint(*model, *out);
+    const train::CheckpointInfo info = train::read_checkpoint_info(*out);
+    std::cout << *out << ": upgraded, checksum verified; " << info.parameters << " parameters, epoch " << info.epoch << "\n";
+  });
+}
+
 RegisterCommand reg("export-weights", add_export);
+RegisterCommand reg_upgrade("upgrade-checkpoint", add_upgrade);
 RegisterCommand reg_model("export-model", add_export_model);
 
 }  // namespace

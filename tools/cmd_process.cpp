@@ -3,6 +3,7 @@
 
 #include "command.h"
 #include "r2s2/core/cfar.h"
+#include "r2s2/core/dataset.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/core/npy.h"
 #include "r2s2/core/pipeline.h"
@@ -62,7 +63,7 @@ void add_process(CLI::App& app) {
       cube = point_target_cube(cfg, demo_point_targets(cfg), po);
       std::cout << "process: no --in given, using the built-in point-target cube\n";
     } else {
-      cube = read_cube_npy(a->in);
+      cube = read_adc_cube(a->in, cfg);
     }
     FrameProcessor proc(cfg, o);
     ProcessedFrame f = proc.process(cube);

@@ -36,13 +36,21 @@ def main():
     looks = radar.num_virtual_channels
 
     processor = r2s2.RangeDopplerProcessor(radar, threads=a.threads)  # set up once, as the C++ chain does
+    # One output cube reused from frame to frame, as the C++ streaming loop reuses its cube.
+    rd = np.empty((looks, radar.range_bins, radar.doppler_bins), dtype=np.complex64)
 
-    def chain():
-        rd = processor.process(cube)
+    # The C++ chain holds its cube as complex64 (zero imaginary parts for a real-sampling radar), so the
+    # like-for-like figure starts from the same array; a float32 file's cube needs one widening copy more,
+    # timed separately.
+    cube_complex = cube.astype(np.complex64)
+
+    def chain(adc):
+        processor.process(adc, out=rd)
         r2s2.range_azimuth_map(rd, radar, "fft", 64, threads=a.threads)
         r2s2.cfar(r2s2.range_doppler_power(rd, threads=a.threads), "ca", looks=looks, threads=a.threads)
 
-    print(json.dumps({"radar": radar.name, "python_fps": rate(chain, a.seconds), "cube_dtype": str(cube.dtype)}))
+    print(json.dumps({"radar": radar.name, "python_fps": rate(lambda: chain(cube_complex), a.seconds),
+                      "python_fps_file_dtype": rate(lambda: chain(cube), a.seconds), "cube_dtype": str(cube.dtype)}))
 
 
 if __name__ == "__main__":

@@ -17,8 +17,11 @@ np=$("$py" "$root/bench/core/numpy_chain.py" --meta "$out/$radar/meta.json" --cu
 import json, sys
 c, p, n = (json.loads(a) for a in sys.argv[1:])
 cpp_ms, py_ms, np_ms = 1e3 / c["chain_fps"], 1e3 / p["python_fps"], 1e3 / n["numpy_fps"]
+file_ms = 1e3 / p["python_fps_file_dtype"]
 over = py_ms / cpp_ms - 1
 print(f"{c['radar']}: C++ {cpp_ms:.3f} ms/frame | Python bindings {py_ms:.3f} ms/frame | NumPy {np_ms:.3f} ms/frame "
       f"({c['threads']} threads) | binding overhead {100 * over:+.1f} % (target <= 10 %): "
       f"{'met' if over <= 0.10 else 'NOT met'} | bindings vs NumPy {np_ms / py_ms:.1f}x faster")
+print(f"  input as the C++ chain holds it (complex64); from the file's {p['cube_dtype']} cube the bindings take "
+      f"{file_ms:.3f} ms/frame ({100 * (file_ms / cpp_ms - 1):+.1f} % over C++: one widening copy per frame)")
 PY

@@ -127,16 +127,49 @@ void save_dataset_manifest(const std::string& dir, const DatasetManifest& m) {
   write_text_atomic(dataset_manifest_path(dir), dataset_manifest_to_json(m));
 }
 
-AdcCube read_dataset_frame(const std::string& dir, const DatasetManifest& m, int index) {
+namespace {
+
+std::string shape_text(std::size_t a, std::size_t b, std::size_t c) {
+  return "(" + std::to_string(a) + ", " + std::to_string(b) + ", " + std::to_string(c) + ")";
+}
+
+// The file's dtype and shape against what `radar` records; throws naming path and what was expected.
+void check_adc_layout(const std::string& path, NpyDtype dtype, const std::vector<std::size_t>& shape, const RadarConfig& radar) {
+  const std::size_t c = radar.num_virtual_channels(), l = radar.waveform.chirp_loops_per_frame,
+                    s = radar.waveform.samples_per_chirp;
+  if (shape.size() != 3 || shape[0] != c || shape[1] != l || shape[2] != s) {
+    std::string got = "(";
+    for (std::size_t i = 0; i < shape.size(); ++i) got += (i ? ", " : "") + std::to_string(shape[i]);
+    throw Error(path + ": shape " + got + ") does not match radar '" + radar.name + "', which records " +
+                shape_text(c, l, s) + " (virtual channel, chirp, sample)");
+  }
+  if (radar.waveform.sampling == Sampling::Real && dtype == NpyDtype::Complex64)
+    throw Error(path + ": holds complex64 samples, but radar '" + radar.name +
+                "' samples real (waveform.sampling); expected float32 or int16");
+}
+
+}  // namespace
+
+AdcCube read_adc_cube(const std::string& path, const RadarConfig& radar) {
+  const NpyHeader h = read_npy_header(path);
+  check_adc_layout(path, h.dtype, h.shape, radar);
+  return read_cube_npy(path);
+}
+
+bool dataset_frame_complete(const std::string& dir, const RadarConfig& radar, int index) {
   const std::string path = dataset_frame_path(dir, index);
-  AdcCube cube = read_cube_npy(path);
-  const std::size_t c = m.radar.num_virtual_channels(), l = m.radar.waveform.chirp_loops_per_frame,
-                    s = m.radar.waveform.samples_per_chirp;
-  if (cube.dim(0) != c || cube.dim(1) != l || cube.dim(2) != s)
-    throw Error(path + ": shape (" + std::to_string(cube.dim(0)) + ", " + std::to_string(cube.dim(1)) + ", " +
-                std::to_string(cube.dim(2)) + ") does not match the manifest radar '" + m.radar.name + "' (" +
-                std::to_string(c) + ", " + std::to_string(l) + ", " + std::to_string(s) + ")");
-  return cube;
+  if (!file_exists(path)) return false;
+  try {
+    const NpyHeader h = read_npy_header(path);
+    check_adc_layout(path, h.dtype, h.shape, radar);
+    return true;
+  } catch (const Error&) {
+    return false;  // torn, truncated or of another layout: the frame is redone
+  }
+}
+
+AdcCube read_dataset_frame(const std::string& dir, const DatasetManifest& m, int index) {
+  return read_adc_cube(dataset_frame_path(dir, index), m.radar);
 }
 
 void write_dataset_frame(const std::string& dir, const RadarConfig& radar, int index, const AdcCube& cube) {
@@ -144,17 +177,23 @@ void write_dataset_frame(const std::string& dir, const RadarConfig& radar, int i
   else write_real_cube_npy(dataset_frame_path(dir, index), cube);
 }
 
-DatasetManifest merge_dataset_manifests(const std::vector<DatasetManifest>& shards) {
+DatasetManifest merge_dataset_manifests(const std::vector<DatasetManifest>& shards, const std::vector<std::string>& sources) {
   if (shards.empty()) throw Error("merge: no shard manifests");
+  auto name = [&](std::size_t i) { return i < sources.size() ? sources[i] : "shard " + std::to_string(i); };
+  std::map<int, std::size_t> owner;  // frame index -> shard that holds it
   DatasetManifest out = shards.front();
   out.frames.clear();
   const std::string radar = radar_config_to_json(shards.front().radar);
-  std::set<int> seen;
   for (std::size_t i = 0; i < shards.size(); ++i) {
     if (radar_config_to_json(shards[i].radar) != radar)
-      throw Error("merge: shard " + std::to_string(i) + " was made with a different radar config");
+      throw Error("merge: " + name(i) + " was made with a different radar config than " + name(0) +
+                  "; one dataset directory holds one radar");
     for (const auto& f : shards[i].frames) {
-      if (!seen.insert(f.index).second) throw Error("merge: frame " + std::to_string(f.index) + " appears in two shards");
+      const auto [it, fresh] = owner.emplace(f.index, i);
+      if (!fresh)
+        throw Error("merge: frame " + std::to_string(f.index) + " is claimed by both " + name(it->second) + " and " +
+                    name(i) + "; frame indices must be unique in one dataset directory: give one of them another "
+                    "--first-index (or --out directory), or delete the part manifest that should not be there");
       out.frames.push_back(f);
     }
   }

@@ -54,18 +54,29 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   write_file_atomic(path, text.data(), text.size());
 }
 
+void require_regular_file(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) throw Error(path + ": no such file");
+  if (std::filesystem::is_directory(st)) throw Error(path + ": is a directory, expected a file");
+  if (!std::filesystem::is_regular_file(st)) throw Error(path + ": not a regular file (a device, socket or pipe)");
+}
+
 std::string read_text_file(const std::string& path) {
+  require_regular_file(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open file");
+  if (!in) throw Error(path + ": cannot open file: " + std::strerror(errno));
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 
 std::vector<std::uint8_t> read_binary_file(const std::string& path) {
+  require_regular_file(path);
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path + ": cannot open file");
+  if (!in) throw Error(path + ": cannot open file: " + std::strerror(errno));
   std::streamsize n = in.tellg();
+  if (n < 0) throw Error(path + ": cannot read the file's size");
   in.seekg(0);
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(n));
   if (n > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), n)) throw Error(path + ": read failed");

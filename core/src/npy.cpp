@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <regex>
 
@@ -39,30 +41,33 @@ std::size_t NpyArray::element_count() const {
   return n;
 }
 
-NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source) {
+namespace {
+
+// The header of an .npy image whose first `available` bytes are at f and whose whole size is file_size.
+NpyHeader parse_header(const std::uint8_t* f, std::size_t available, std::size_t file_size, const std::string& source) {
   static const char magic[] = "\x93NUMPY";
-  if (f.size() < 10 || std::memcmp(f.data(), magic, 6) != 0) throw Error(source + ": not a .npy file (bad magic)");
+  if (available < 10 || std::memcmp(f, magic, 6) != 0) throw Error(source + ": not a .npy file (bad magic)");
   const int major = f[6];
   std::size_t header_len = 0, header_start = 0;
   if (major == 1) {
     header_len = f[8] | (f[9] << 8);
     header_start = 10;
   } else if (major == 2 || major == 3) {
-    if (f.size() < 12) throw Error(source + ": truncated .npy header");
+    if (available < 12) throw Error(source + ": truncated .npy header");
     header_len = static_cast<std::size_t>(f[8]) | (static_cast<std::size_t>(f[9]) << 8) |
                  (static_cast<std::size_t>(f[10]) << 16) | (static_cast<std::size_t>(f[11]) << 24);
     header_start = 12;
   } else {
     throw Error(source + ": unsupported .npy format version " + std::to_string(major));
   }
-  if (header_start + header_len > f.size()) throw Error(source + ": truncated .npy header");
-  std::string header(reinterpret_cast<const char*>(f.data() + header_start), header_len);
+  if (header_start + header_len > available) throw Error(source + ": truncated .npy header");
+  std::string header(reinterpret_cast<const char*>(f + header_start), header_len);
 
   std::smatch m;
   if (!std::regex_search(header, m, std::regex("'descr'\\s*:\\s*'([^']*)'")))
     throw Error(source + ": malformed .npy header (no descr): " + header);
   const std::string descr = m[1];
-  NpyArray out;
+  NpyHeader out;
   if (descr == "<i2" || descr == "|i2") out.dtype = NpyDtype::Int16;
   else if (descr == "<f4") out.dtype = NpyDtype::Float32;
   else if (descr == "<c8") out.dtype = NpyDtype::Complex64;
@@ -99,7 +104,7 @@ NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source
     out.shape.push_back(d);
   }
   const std::size_t data_start = header_start + header_len;
-  const std::size_t found = f.size() - data_start;
+  const std::size_t found = file_size - data_start;
   if (overflow || elements > std::numeric_limits<std::size_t>::max() / dtype_size(out.dtype))
     throw Error(source + ": .npy shape " + shape_text + " claims more data than any file can hold (" +
                 std::to_string(found) + " bytes after the header)");
@@ -110,9 +115,35 @@ NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source
   if (found > expected)
     throw Error(source + ": trailing data: expected " + std::to_string(expected) + " bytes, found " +
                 std::to_string(found));
-  out.bytes.assign(f.begin() + static_cast<long>(data_start), f.end());
+  out.data_offset = data_start;
+  out.data_bytes = expected;
   return out;
 }
+
+}  // namespace
+
+NpyArray parse_npy(const std::vector<std::uint8_t>& f, const std::string& source) {
+  const NpyHeader h = parse_header(f.data(), f.size(), f.size(), source);
+  NpyArray out;
+  out.dtype = h.dtype;
+  out.shape = h.shape;
+  out.bytes.assign(f.begin() + static_cast<long>(h.data_offset), f.end());
+  return out;
+}
+
+NpyHeader read_npy_header(const std::string& path) {
+  require_regular_file(path);
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(path + ": cannot read its size: " + ec.message());
+  // Format 1.0 headers are at most 10 + 65535 bytes; 2.0/3.0 headers of this library's dtypes are far shorter.
+  std::vector<std::uint8_t> head(static_cast<std::size_t>(std::min<std::uintmax_t>(size, 1u << 20)));
+  std::ifstream in(path, std::ios::binary);
+  if (!in || (!head.empty() && !in.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(head.size()))))
+    throw Error(path + ": cannot read the .npy header");
+  return parse_header(head.data(), head.size(), static_cast<std::size_t>(size), path);
+}
+
 
 NpyArray read_npy(const std::string& path) { return parse_npy(read_binary_file(path), path); }
 

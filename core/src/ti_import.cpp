@@ -39,6 +39,7 @@ CaptureRecording::CaptureRecording(const CaptureDescription& capture, const std:
   capture_.validate();
   files_ = resolve_recording_files(capture_, input_dir);
   for (const std::string& f : files_) {
+    require_regular_file(f);
     std::error_code ec;
     const std::size_t size = static_cast<std::size_t>(fs::file_size(f, ec));
     if (ec) throw Error(f + ": cannot read its size: " + ec.message());

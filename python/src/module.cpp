@@ -1,7 +1,8 @@
 // The Python extension r2s2._r2s2: the one place that talks to pybind11. Thin over core: the same names,
 // units and axis orders as the C++ API (docs/conventions.md). Arrays cross as NumPy arrays: outputs are
-// moved into the returned array (no copy); inputs are checked for dtype, rank and shape and copied once
-// into core's aligned arrays. Long calls release the GIL.
+// moved into the returned array (no copy); inputs are checked for dtype, rank, shape and finiteness, and a
+// C-contiguous complex64 input is viewed in place (Array3::view), anything else copied once. Long calls
+// release the GIL.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -9,6 +10,8 @@
 #include <optional>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <filesystem>
 #include <memory>
@@ -61,64 +64,126 @@ std::string shape_of(const py::array& a) {
   return shape_text(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
 }
 
-// A NumPy argument as a complex64 3-D array; `expected` names the axes for the message.
-Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expected,
-                       const std::vector<py::ssize_t>& want = {}, bool allow_real = false) {
+// True when no float is NaN or infinite. Tests the exponent bits as integers so the loop vectorises (a
+// floating-point sum would be one serial chain of adds).
+bool all_finite(const float* p, std::size_t n) {
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, p + i, sizeof bits);
+    bad |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad == 0;
+}
+
+// One pass over interleaved complex floats: every value finite, and (when asked) every imaginary part zero.
+struct ComplexScan {
+  bool finite = true, imag_zero = true;
+};
+ComplexScan scan_complex(const float* p, std::size_t n_complex, bool want_imag_zero) {
+  if (!want_imag_zero) return {all_finite(p, 2 * n_complex), true};
+  std::uint32_t bad = 0, imag = 0;
+  for (std::size_t i = 0; i < n_complex; ++i) {
+    std::uint32_t re, im;
+    std::memcpy(&re, p + 2 * i, sizeof re);
+    std::memcpy(&im, p + 2 * i + 1, sizeof im);
+    bad |= static_cast<std::uint32_t>((re & 0x7f800000u) == 0x7f800000u) |
+           static_cast<std::uint32_t>((im & 0x7f800000u) == 0x7f800000u);
+    imag |= im & 0x7fffffffu;  // -0 counts as zero
+  }
+  return {bad == 0, imag == 0};
+}
+
+[[noreturn]] void throw_imaginary(const char* name, const float* p, std::size_t n_complex, const std::string& radar) {
+  std::size_t i = 0;
+  while (i + 1 < n_complex && p[2 * i + 1] == 0.0f) ++i;
+  throw py::value_error(std::string(name) + ": radar '" + radar + "' samples real, but element " + std::to_string(i) +
+                        " has an imaginary part");
+}
+
+[[noreturn]] void throw_not_finite(const char* name, const float* p, std::size_t n, std::size_t per_element) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(p[i])) throw py::value_error(std::string(name) + ": element " + std::to_string(i / per_element) + " is not finite");
+  throw py::value_error(std::string(name) + ": not finite");
+}
+
+py::array checked_array(const py::handle& obj, const char* name, const char* expected) {
   if (!py::isinstance<py::array>(obj))
     throw py::value_error(std::string(name) + ": expected a NumPy array " + expected + ", got " +
                           std::string(py::str(py::type::of(obj))));
-  py::array a = py::reinterpret_borrow<py::array>(obj);
-  const bool real_input = allow_real && a.dtype().is(py::dtype::of<float>());  // real samples
-  if (!real_input && !a.dtype().is(py::dtype::of<std::complex<float>>()))
-    throw py::value_error(std::string(name) + ": expected dtype complex64" + (allow_real ? " (or float32)" : "") + " " +
-                          expected + ", got " + std::string(py::str(a.dtype())) + " (convert with .astype(numpy.complex64))");
+  return py::reinterpret_borrow<py::array>(obj);
+}
+
+void check_shape(const py::array& a, const char* name, const char* expected, const std::vector<py::ssize_t>& want) {
   if (a.ndim() != 3)
     throw py::value_error(std::string(name) + ": expected a 3-D array " + expected + ", got shape " + shape_of(a));
   for (std::size_t i = 0; i < want.size(); ++i)
     if (want[i] >= 0 && a.shape(static_cast<py::ssize_t>(i)) != want[i])
       throw py::value_error(std::string(name) + ": expected shape " + shape_text(want) + " " + expected + ", got " +
                             shape_of(a));
-  Array3<cfloat> out(static_cast<std::size_t>(a.shape(0)), static_cast<std::size_t>(a.shape(1)),
-                     static_cast<std::size_t>(a.shape(2)));
-  // One pass: copy and check (a NaN anywhere makes the sum NaN, so the check costs one add per value).
-  float check = 0.0f;
+}
+
+bool c_contiguous(const py::array& a) { return (a.flags() & py::array::c_style) != 0; }
+
+// A NumPy argument as a complex64 3-D array; `expected` names the axes for the message. A C-contiguous
+// complex64 array is viewed in place (no copy: `obj` must outlive the result); anything else is copied once.
+// Either way every element is checked to be finite.
+// real_radar (for ADC cubes of a real-sampling radar): complex input must have zero imaginary parts.
+Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expected,
+                       const std::vector<py::ssize_t>& want = {}, bool allow_real = false,
+                       const RadarConfig* real_radar = nullptr) {
+  py::array a = checked_array(obj, name, expected);
+  const bool real_input = allow_real && a.dtype().is(py::dtype::of<float>());  // real samples
+  if (!real_input && !a.dtype().is(py::dtype::of<std::complex<float>>()))
+    throw py::value_error(std::string(name) + ": expected dtype complex64" + (allow_real ? " (or float32)" : "") + " " +
+                          expected + ", got " + std::string(py::str(a.dtype())) + " (convert with .astype(numpy.complex64))");
+  check_shape(a, name, expected, want);
+  const std::size_t n0 = static_cast<std::size_t>(a.shape(0)), n1 = static_cast<std::size_t>(a.shape(1)),
+                    n2 = static_cast<std::size_t>(a.shape(2));
   if (real_input) {
     const FloatArray c = FloatArray::ensure(a);  // C order (a copy only when the input is strided)
-    const float* src = c.data();
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      out.data()[i] = cfloat(src[i], 0.0f);
-      check += src[i] * 0.0f;
-    }
-  } else {
-    const ComplexArray c = ComplexArray::ensure(a);
-    const cfloat* src = c.data();
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      out.data()[i] = src[i];
-      check += (src[i].real() + src[i].imag()) * 0.0f;
-    }
+    if (!all_finite(c.data(), c.size())) throw_not_finite(name, c.data(), static_cast<std::size_t>(c.size()), 1);
+    Array3<cfloat> out(n0, n1, n2);
+    for (std::size_t i = 0; i < out.size(); ++i) out.data()[i] = cfloat(c.data()[i], 0.0f);
+    return out;
   }
-  if (!std::isfinite(check))
-    for (std::size_t i = 0; i < out.size(); ++i)
-      if (!std::isfinite(out.data()[i].real()) || !std::isfinite(out.data()[i].imag()))
-        throw py::value_error(std::string(name) + ": element " + std::to_string(i) + " is not finite");
+  const std::size_t n = n0 * n1 * n2;
+  auto check = [&](const float* f) {
+    const ComplexScan scan = scan_complex(f, n, real_radar != nullptr);
+    if (!scan.finite) throw_not_finite(name, f, 2 * n, 2);
+    if (!scan.imag_zero) throw_imaginary(name, f, n, real_radar->name);
+  };
+  if (c_contiguous(a)) {
+    auto* p = static_cast<cfloat*>(const_cast<void*>(a.data()));
+    check(reinterpret_cast<const float*>(p));
+    return Array3<cfloat>::view(p, n0, n1, n2);
+  }
+  const ComplexArray c = ComplexArray::ensure(a);
+  check(reinterpret_cast<const float*>(c.data()));
+  Array3<cfloat> out(n0, n1, n2);
+  std::copy(c.data(), c.data() + out.size(), out.data());
   return out;
+}
+
+// A caller's output array to write into: complex64, C-contiguous, writeable and of shape `want`.
+Array3<cfloat> to_output_cube(const py::handle& obj, const char* name, const char* expected,
+                              const std::vector<py::ssize_t>& want) {
+  py::array a = checked_array(obj, name, expected);
+  if (!a.dtype().is(py::dtype::of<std::complex<float>>()))
+    throw py::value_error(std::string(name) + ": expected dtype complex64 " + expected + ", got " + std::string(py::str(a.dtype())));
+  check_shape(a, name, expected, want);
+  if (!c_contiguous(a)) throw py::value_error(std::string(name) + ": must be C-contiguous (numpy.ascontiguousarray)");
+  if (!a.writeable()) throw py::value_error(std::string(name) + ": must be writeable");
+  return Array3<cfloat>::view(static_cast<cfloat*>(a.mutable_data()), static_cast<std::size_t>(a.shape(0)),
+                              static_cast<std::size_t>(a.shape(1)), static_cast<std::size_t>(a.shape(2)));
 }
 
 // An ADC cube for `radar`: complex64 or (real samples) float32, of the radar's shape. A real-sampling radar
 // records no imaginary part, so a cube that has one is refused rather than silently truncated.
 AdcCube to_adc(const py::handle& obj, const RadarConfig& radar) {
-  AdcCube cube = to_cube(obj, "adc", "(virtual channel, chirp, sample)",
-                         {radar.num_virtual_channels(), radar.waveform.chirp_loops_per_frame,
-                          radar.waveform.samples_per_chirp},
-                         true);
-  const bool real_input = py::isinstance<py::array>(obj) &&
-                          py::reinterpret_borrow<py::array>(obj).dtype().is(py::dtype::of<float>());
-  if (radar.waveform.sampling == Sampling::Real && !real_input)
-    for (std::size_t i = 0; i < cube.size(); ++i)
-      if (cube.data()[i].imag() != 0.0f)
-        throw py::value_error("adc: radar '" + radar.name + "' samples real, but element " + std::to_string(i) +
-                              " has an imaginary part");
-  return cube;
+  return to_cube(obj, "adc", "(virtual channel, chirp, sample)",
+                 {radar.num_virtual_channels(), radar.waveform.chirp_loops_per_frame, radar.waveform.samples_per_chirp},
+                 true, radar.waveform.sampling == Sampling::Real ? &radar : nullptr);
 }
 
 Array2<float> to_map(const py::handle& obj, const char* name, const char* expected) {
@@ -138,7 +203,8 @@ Array2<float> to_map(const py::handle& obj, const char* name, const char* expect
 // Moves a core array into a NumPy array that owns it (no copy).
 template <class T>
 py::array to_numpy(Array3<T>&& a) {
-  auto* owner = new Array3<T>(std::move(a));
+  // A view of someone else's memory is copied, so the returned array always owns what it shows.
+  auto* owner = a.is_view() ? new Array3<T>(static_cast<const Array3<T>&>(a)) : new Array3<T>(std::move(a));
   py::capsule free(owner, [](void* p) { delete static_cast<Array3<T>*>(p); });
   return py::array_t<T>({owner->dim(0), owner->dim(1), owner->dim(2)}, owner->data(), free);
 }
@@ -275,8 +341,18 @@ void bind_chain(py::module_& m) {
            py::arg("disambiguate_tdm") = true, py::arg("threads") = 0)
       .def(
           "process",
-          [](const RangeDopplerProcessor& p, const py::handle& adc) {
-            AdcCube cube = to_adc(adc, p.radar());
+          [](const RangeDopplerProcessor& p, const py::handle& adc, const py::object& out) -> py::object {
+            const AdcCube cube = to_adc(adc, p.radar());
+            const RadarConfig& radar = p.radar();
+            if (!out.is_none()) {
+              // Frame after frame into one caller-owned array, as the C++ streaming loop does.
+              RangeDopplerCube view = to_output_cube(out, "out", "(virtual channel, range bin, Doppler bin)",
+                                                     {radar.num_virtual_channels(), radar.range_bins(),
+                                                      radar.waveform.chirp_loops_per_frame});
+              py::gil_scoped_release release;
+              p.process_into(cube, view);
+              return out;
+            }
             RangeDopplerCube rd;
             {
               py::gil_scoped_release release;
@@ -284,14 +360,16 @@ void bind_chain(py::module_& m) {
             }
             return to_numpy(std::move(rd));
           },
-          py::arg("adc"), "As r2s2.range_doppler with this processor's radar and options.");
+          py::arg("adc"), py::arg("out") = py::none(),
+          "As r2s2.range_doppler with this processor's radar and options. With out (a complex64 C-contiguous "
+          "array of the output's shape) the result is written there and out is returned, with no allocation.");
   m.def(
       "range_doppler",
       [](const py::handle& adc, const RadarConfig& radar, const std::string& range_window, const std::string& doppler_window,
          bool remove_dc, bool remove_static_clutter, bool compensate_tdm, bool disambiguate_tdm, int threads) {
         const RangeDopplerOptions o = rd_options(range_window, doppler_window, remove_dc, remove_static_clutter,
                                                  compensate_tdm, disambiguate_tdm, threads);
-        AdcCube cube = to_adc(adc, radar);
+        const AdcCube cube = to_adc(adc, radar);
         RangeDopplerCube rd;
         {
           py::gil_scoped_release release;
@@ -308,7 +386,7 @@ void bind_chain(py::module_& m) {
   m.def(
       "extract_ula",
       [](const py::handle& rd, const RadarConfig& radar) {
-        RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
+        const RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
         return to_numpy(extract_ula(cube, radar));
       },
       py::arg("rd"), py::arg("radar"), "The azimuth-ULA channels of a range-Doppler cube: (ULA element, range, Doppler).");
@@ -318,7 +396,7 @@ void bind_beamforming(py::module_& m) {
   m.def(
       "range_azimuth_map",
       [](const py::handle& rd, const RadarConfig& radar, const std::string& beamformer, int azimuth_bins, int threads) {
-        RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
+        const RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
         BeamformOptions o;
         o.azimuth_bins = azimuth_bins;
         o.threads = threads;
@@ -385,7 +463,7 @@ void bind_detection(py::module_& m) {
   m.def(
       "range_doppler_power",
       [](const py::handle& rd, int threads) {
-        RangeDopplerCube cube = to_cube(rd, "rd", "(channel, range, Doppler)");
+        const RangeDopplerCube cube = to_cube(rd, "rd", "(channel, range, Doppler)");
         return to_numpy(range_doppler_power(cube, threads));
       },
       py::arg("rd"), py::arg("threads") = 0, "Power summed over channels: (range, Doppler) float32.");
@@ -426,7 +504,9 @@ void bind_reconstruction(py::module_& m) {
       "reconstruct_channels",
       [](const py::handle& ula_rd, const std::vector<bool>& known, const std::string& method, const RadarConfig* radar,
          int threads) {
-        Array3<cfloat> cube = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)");
+        // Completed in place, so an owning copy: the caller's array stays as it was.
+        const Array3<cfloat> input = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)");
+        Array3<cfloat> cube = input;
         const std::vector<bool> mask = to_mask(known, cube.dim(0), "known");
         ReconstructionOptions o;
         o.threads = threads;
@@ -446,8 +526,8 @@ void bind_reconstruction(py::module_& m) {
       "reconstruction_metrics",
       [](const py::handle& pred, const py::handle& label, const std::vector<int>& evaluated, int beam_nfft,
          double signal_over_noise_db) {
-        Array3<cfloat> l = to_cube(label, "label", "(ULA element, range, Doppler)");
-        Array3<cfloat> p = to_cube(pred, "pred", "(ULA element, range, Doppler), the label's shape",
+        const Array3<cfloat> l = to_cube(label, "label", "(ULA element, range, Doppler)");
+        const Array3<cfloat> p = to_cube(pred, "pred", "(ULA element, range, Doppler), the label's shape",
                                    {static_cast<py::ssize_t>(l.dim(0)), static_cast<py::ssize_t>(l.dim(1)),
                                     static_cast<py::ssize_t>(l.dim(2))});
         MetricOptions o;
@@ -514,7 +594,7 @@ void bind_dataset(py::module_& m) {
   m.def(
       "write_dataset_frame",
       [](const std::string& dir, const RadarConfig& radar, int index, const py::handle& adc) {
-        AdcCube cube = to_adc(adc, radar);
+        const AdcCube cube = to_adc(adc, radar);
         py::gil_scoped_release release;
         write_dataset_frame(dir, radar, index, cube);
       },
@@ -619,7 +699,7 @@ void bind_models(py::module_& m) {
           "ula_range_doppler",
           [](const train::Reconstructor& r, const py::handle& adc, const RadarConfig* radar) {
             const RadarConfig& rad = radar ? *radar : r.radar();
-            AdcCube cube = to_adc(adc, rad);
+            const AdcCube cube = to_adc(adc, rad);
             RangeDopplerCube out;
             {
               py::gil_scoped_release release;
@@ -632,7 +712,7 @@ void bind_models(py::module_& m) {
       .def(
           "reconstruct",
           [](const train::Reconstructor& r, const py::handle& ula_rd, std::optional<std::vector<bool>> known) {
-            RangeDopplerCube cube = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)",
+            const RangeDopplerCube cube = to_cube(ula_rd, "ula_rd", "(ULA element, range, Doppler)",
                                             {static_cast<py::ssize_t>(r.ula_channels()), -1, -1});
             const std::vector<bool> mask = known ? to_mask(*known, cube.dim(0), "known") : r.default_known();
             RangeDopplerCube out;

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "r2s2/core/error.h"
+#include "r2s2/core/io_util.h"
 #include "scene_data.h"
 
 namespace r2s2::sim::detail {
@@ -408,6 +409,7 @@ void convert_animations(const tinygltf::Model& m, const Reader& r, SceneData& ou
 }  // namespace
 
 SceneData load_gltf(const std::string& path) {
+  require_regular_file(path);
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw Error(path + ": cannot open scene file");
   char magic[4] = {0, 0, 0, 0};

@@ -46,7 +46,7 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     read(r, "elevation_centre_deg", t.elevation_centre_deg);
     read(r, "jitter", t.jitter);
     read(r, "max_bounces", t.max_bounces);
-    if (t.max_bounces < 1 || t.max_bounces > 8) r.fail("max_bounces", "must be between 1 and 8");
+    if (t.max_bounces < 1 || t.max_bounces > kMaxBounces) r.fail("max_bounces", "must be between 1 and " + std::to_string(kMaxBounces));
     read(r, "merge_resolution_fraction", t.merge_resolution_fraction);
     positive(r, "merge_resolution_fraction", t.merge_resolution_fraction);
     read(r, "merge_range_m", t.merge_range_m);
@@ -117,6 +117,9 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     read(r, "camera_height", o.output.camera_options.height);
     if (o.output.camera_options.width < 1 || o.output.camera_options.height < 1)
       r.fail("camera_width", "camera_width and camera_height must be positive");
+    if (static_cast<std::int64_t>(o.output.camera_options.width) * o.output.camera_options.height > kMaxCameraPixels)
+      r.fail("camera_width", "camera_width x camera_height must be at most " + std::to_string(kMaxCameraPixels) +
+                                 " pixels (kMaxCameraPixels in sim/trace.h)");
     read(r, "camera_vertical_fov_deg", o.output.camera_options.vertical_fov_deg);
     non_negative(r, "camera_vertical_fov_deg", o.output.camera_options.vertical_fov_deg);
     r.finish();

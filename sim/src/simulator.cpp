@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <set>
+#include <utility>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -286,7 +288,7 @@ int merge_part_manifests(const std::string& out_dir) {
     parts.push_back(dataset_manifest_from_json(read_text_file(f), f));
     part_prov.push_back(r2s2::detail::parse_json(parts.back().provenance_json, f));
   }
-  DatasetManifest merged = merge_dataset_manifests(parts);
+  DatasetManifest merged = merge_dataset_manifests(parts, files);
   json prov = {{"kind", "simulation"}, {"tool", "r2s2 sim"}, {"tool_version", R2S2_VERSION}, {"parts", part_prov}};
   bool same = true;
   for (const json& p : part_prov) same = same && p.value("scene", "") == part_prov[0].value("scene", "") && p.value("seed", json()) == part_prov[0].value("seed", json());
@@ -308,6 +310,13 @@ int merge_part_manifests(const std::string& out_dir) {
 
 namespace {
 
+// An absolute path with `.`, `..` and symlinks resolved, so `./x`, `x` and `/abs/x` are one scene.
+std::string canonical_path(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+  return ec ? path : p.string();
+}
+
 // Checks the job and returns its frame rate (Hz): the job's, else the radar's frame period, else the default.
 double checked_frame_rate(const SimulationJob& job) {
   if (job.frames < 1) throw Error("sim: --frames must be at least 1");
@@ -316,6 +325,13 @@ double checked_frame_rate(const SimulationJob& job) {
   if (job.shard_count < 1 || job.shard_index < 0 || job.shard_index >= job.shard_count)
     throw Error("sim: shard " + std::to_string(job.shard_index) + "/" + std::to_string(job.shard_count) +
                 " is invalid (need 0 <= i < n)");
+  int in_shard = 0;
+  for (int i = 0; i < job.frames; ++i) in_shard += (job.first_index + i) % job.shard_count == job.shard_index;
+  if (in_shard == 0)
+    throw Error("sim: shard " + std::to_string(job.shard_index) + "/" + std::to_string(job.shard_count) + " of frames " +
+                std::to_string(job.first_index) + ".." + std::to_string(job.first_index + job.frames - 1) +
+                " holds no frame; use at most " + std::to_string(job.frames) + " shards for " + std::to_string(job.frames) +
+                " frames");
   if (job.out_dir.empty()) throw Error("sim: no output directory");
   job.radar.validate();
   if (!std::isfinite(job.frame_rate_hz) || job.frame_rate_hz < 0)
@@ -335,12 +351,12 @@ json simulation_provenance(const SimulationJob& job, const Scene& scene, const F
   prov["kind"] = "simulation";
   prov["tool"] = "r2s2 sim";
   prov["tool_version"] = R2S2_VERSION;
-  prov["scene"] = job.scene_path;
+  prov["scene"] = canonical_path(job.scene_path);
   prov["scene_name"] = scene.name();
   prov["scene_hash_fnv1a64"] = hex64(file_hash(job.scene_path));
   prov["radar_node"] = job.scene_options.radar_node;
   prov["camera_node"] = job.scene_options.camera_node;
-  prov["materials"] = job.scene_options.materials_path.empty() ? "built-in" : job.scene_options.materials_path;
+  prov["materials"] = job.scene_options.materials_path.empty() ? "built-in" : canonical_path(job.scene_options.materials_path);
   prov["seed"] = job.seed;
   prov["frame_seed"] = "splitmix64(seed, frame index)";
   prov["frame_rate_hz"] = rate;
@@ -358,6 +374,53 @@ json simulation_provenance(const SimulationJob& job, const Scene& scene, const F
   return prov;
 }
 
+// "key: old (existing part) vs new (this run)" for every leaf where two JSON documents differ.
+void json_differences(const json& old_doc, const json& new_doc, const std::string& prefix, std::vector<std::string>& out) {
+  if (old_doc.is_object() && new_doc.is_object()) {
+    std::set<std::string> keys;
+    for (auto it = old_doc.begin(); it != old_doc.end(); ++it) keys.insert(it.key());
+    for (auto it = new_doc.begin(); it != new_doc.end(); ++it) keys.insert(it.key());
+    for (const std::string& k : keys) {
+      const std::string key = prefix.empty() ? k : prefix + "." + k;
+      if (!old_doc.contains(k)) out.push_back(key + ": absent in the existing part, " + new_doc[k].dump() + " in this run");
+      else if (!new_doc.contains(k)) out.push_back(key + ": " + old_doc[k].dump() + " in the existing part, absent in this run");
+      else json_differences(old_doc[k], new_doc[k], key, out);
+    }
+  } else if (old_doc != new_doc) {
+    out.push_back((prefix.empty() ? std::string("document") : prefix) + ": " + old_doc.dump() + " in the existing part, " +
+                  new_doc.dump() + " in this run");
+  }
+}
+
+// The frame indices a part's provenance claims: [first_index, first_index + frames).
+std::pair<long long, long long> claimed_indices(const json& prov) {
+  const long long first = prov.value("first_index", 0LL);
+  return {first, first + prov.value("frames", 0LL)};
+}
+
+// Another scene (or another run's settings) whose frame indices overlap this job's would share frame files:
+// refused before anything is written. Shards of this same job (same settings bar the shard) are fine.
+void refuse_index_collisions(const SimulationJob& job, const std::string& part_path, const json& prov) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(job.out_dir) / "manifests";
+  json mine = prov;
+  mine.erase("shard");
+  const auto [lo, hi] = claimed_indices(prov);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string f = e.path().string();
+    if (!e.is_regular_file() || e.path().extension() != ".json" || fs::equivalent(e.path(), fs::path(part_path))) continue;
+    const DatasetManifest other = dataset_manifest_from_json(read_text_file(f), f);
+    json theirs = r2s2::detail::parse_json(other.provenance_json, f);
+    const auto [olo, ohi] = claimed_indices(theirs);
+    theirs.erase("shard");
+    if (theirs == mine || std::max(lo, olo) >= std::min(hi, ohi)) continue;
+    throw Error(job.out_dir + ": frames " + std::to_string(std::max(lo, olo)) + ".." + std::to_string(std::min(hi, ohi) - 1) +
+                " are already claimed by " + f + " (scene " + theirs.value("scene", std::string("?")) +
+                "); nothing was written. Simulate this scene with --first-index " + std::to_string(ohi) +
+                " or more, into another --out directory, or delete that part manifest and its frames");
+  }
+}
+
 // The part manifest's path; an existing part made with other settings is refused.
 std::string part_manifest_path(const SimulationJob& job, const std::string& group, const json& prov) {
   make_directories(job.out_dir + "/frames");
@@ -367,11 +430,21 @@ std::string part_manifest_path(const SimulationJob& job, const std::string& grou
   const std::string part_path = job.out_dir + "/manifests/" + safe_name(group) + shard_tag;
   if (file_exists(part_path)) {
     DatasetManifest old = dataset_manifest_from_json(read_text_file(part_path), part_path);
-    if (radar_config_to_json(old.radar) != radar_config_to_json(job.radar) ||
-        r2s2::detail::parse_json(old.provenance_json, part_path) != prov)
-      throw Error(part_path + ": this dataset part was made with different settings (scene, radar, seed, options "
-                  "or frames); use another --out directory or delete the part to start over");
+    std::vector<std::string> diff;
+    json_differences(r2s2::detail::parse_json(radar_config_to_json(old.radar), part_path),
+                     r2s2::detail::parse_json(radar_config_to_json(job.radar), "radar"), "radar", diff);
+    json_differences(r2s2::detail::parse_json(old.provenance_json, part_path), prov, "", diff);
+    if (!diff.empty()) {
+      // The device draw follows from the seed: list the settings a user gave first.
+      std::stable_partition(diff.begin(), diff.end(), [](const std::string& d) { return d.rfind("device", 0) != 0; });
+      std::string list;
+      for (std::size_t i = 0; i < diff.size() && i < 5; ++i) list += (i ? "; " : "") + diff[i];
+      if (diff.size() > 5) list += "; and " + std::to_string(diff.size() - 5) + " more";
+      throw Error(part_path + ": this dataset part was made with different settings: " + list +
+                  ". Use another --out directory, rerun with the part's settings, or delete the part to start over");
+    }
   }
+  refuse_index_collisions(job, part_path, prov);
   return part_path;
 }
 
@@ -421,8 +494,9 @@ SimulationSummary run_simulation(const SimulationJob& job) {
     f.has_labels = true;
     return f;
   };
+  // Labels are written last, and the frame file must be whole: a torn or damaged cube is simulated again.
   auto finished = [&](int index) {
-    return file_exists(dataset_labels_path(job.out_dir, index)) && file_exists(dataset_frame_path(job.out_dir, index));
+    return file_exists(dataset_labels_path(job.out_dir, index)) && dataset_frame_complete(job.out_dir, job.radar, index);
   };
   // Record the part (and its settings) before the first frame, so a concurrent rerun sees the same job.
   for (int local : mine)

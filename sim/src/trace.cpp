@@ -32,7 +32,6 @@ std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
 
 namespace {
 
-constexpr int kMaxBounces = 8;
 constexpr double kBoltzmann = 1.380649e-23;  // J/K
 constexpr double kNoiseTemperature = 290.0;  // K, standard reference temperature of kTBF
 constexpr double kEpsilon0 = 8.8541878128e-12;  // F/m
@@ -114,6 +113,16 @@ void check_trace_options(const TraceOptions& opt, double time_s) {
   if (!std::isfinite(time_s)) throw Error("trace: time must be finite");
 }
 
+// A node scaled to zero (on itself or a parent) has no orientation: tracing from it would cast NaN rays and
+// silently return nothing.
+void check_frame_transform(const Affine& world, const Scene::Impl& s, const std::string& node_name) {
+  const double det = detail::determinant(world.a);
+  if (!(std::abs(det) > 1e-18))
+    throw Error(s.data.source + ": node '" + node_name + "' has a singular world transform (determinant " +
+                std::to_string(det) + ", a zero scale on it or a parent at this time); the radar and camera "
+                "nodes need a non-zero scale on every axis");
+}
+
 // Direction cells (direction cosines u_x, u_y) of the merge. Cells are centred on boresight, so a target there
 // never straddles a cell edge.
 struct DirectionCells {
@@ -156,9 +165,15 @@ RayGrid ray_grid(const RadarConfig& radar, const TraceOptions& opt, const Direct
   const double fov_el = (opt.elevation_fov_deg > 0 ? opt.elevation_fov_deg : radar.antenna.elevation_fov_deg) * deg;
   double spacing = opt.ray_spacing_deg * deg;
   if (!(spacing > 0)) spacing = std::max(0.05 * deg, std::min(0.5 * deg, 0.5 * std::asin(std::min(1.0, std::min(cells.ux, cells.uy)))));
+  // Counted in double first: a tiny spacing would overflow int (and then trace nothing).
+  const double n_az = std::max(1.0, std::ceil(fov_az / spacing - 1e-9)), n_el = std::max(1.0, std::ceil(fov_el / spacing - 1e-9));
+  if (!(n_az * n_el <= kMaxPrimaryRays))
+    throw Error("trace: ray_spacing_deg " + std::to_string(spacing / deg) + " gives " + std::to_string(n_az) + " x " +
+                std::to_string(n_el) + " primary rays, over the limit of " + std::to_string(static_cast<long long>(kMaxPrimaryRays)) +
+                " per frame (kMaxPrimaryRays in sim/trace.h); use a larger spacing or a narrower fan");
   RayGrid grid;
-  grid.n_az = std::max(1, static_cast<int>(std::ceil(fov_az / spacing - 1e-9)));
-  grid.n_el = std::max(1, static_cast<int>(std::ceil(fov_el / spacing - 1e-9)));
+  grid.n_az = static_cast<int>(n_az);
+  grid.n_el = static_cast<int>(n_el);
   grid.d_az = fov_az / grid.n_az;
   grid.d_el = fov_el / grid.n_el;
   grid.az0 = opt.azimuth_centre_deg * deg - 0.5 * fov_az;
@@ -202,6 +217,7 @@ TraceSetup trace_setup(const RadarConfig& radar, const TraceOptions& opt, std::u
   ts.grid = ray_grid(radar, opt, ts.cells);
 
   const Affine& rw = transforms.world[s.radar_node];
+  check_frame_transform(rw, s, s.options.radar_node);
   ts.rot = detail::orthonormalized(rw.a);
   ts.rot_t = detail::transpose(ts.rot);
   ts.origin = rw.b;
@@ -679,12 +695,16 @@ std::vector<Path> Tracer::trace(const RadarConfig& radar, double time_s, const T
 
 CameraImage Tracer::render(double time_s, const CameraOptions& opt, int threads) {
   if (opt.width < 1 || opt.height < 1) throw Error("camera: width and height must be positive");
+  if (static_cast<std::int64_t>(opt.width) * opt.height > kMaxCameraPixels)
+    throw Error("camera: " + std::to_string(opt.width) + " x " + std::to_string(opt.height) + " pixels is over the limit of " +
+                std::to_string(kMaxCameraPixels) + " (kMaxCameraPixels in sim/trace.h)");
   Impl& im = *impl_;
   im.prepare(time_s);
   const Scene& scene = *im.scene;
   const Scene::Impl& s = scene.impl();
   const int node = s.camera_node >= 0 ? s.camera_node : s.radar_node;
   const Affine& cw = im.transforms.world[node];
+  check_frame_transform(cw, s, s.camera_node >= 0 ? s.options.camera_node : s.options.radar_node);
   const M3 rot = detail::orthonormalized(cw.a);
   const V3 origin = cw.b;
   double yfov = opt.vertical_fov_deg * kPi / 180.0;

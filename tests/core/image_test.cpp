@@ -108,7 +108,7 @@ TEST_F(ImageFiles, PngBadInputThrowsNamingTheFile) {
   expect_error([&] { write_png(path("short.png"), img); }, {"short.png", "expected 36"});
   expect_error([&] { write_png(path("empty.png"), RgbImage()); }, {"empty.png", "0 x 0"});
   EXPECT_THROW(RgbImage(0, 5), Error);
-  expect_error([&] { read_png(path("missing.png")); }, {"missing.png", "cannot open"});
+  expect_error([&] { read_png(path("missing.png")); }, {"missing.png", "no such file"});
   write_bytes("text.png", {'n', 'o', 't', ' ', 'a', ' ', 'p', 'n', 'g', '!'});
   expect_error([&] { read_png(path("text.png")); }, {"text.png", "not a PNG"});
   write_bytes("g16.png", kGrey16);
@@ -166,7 +166,7 @@ TEST_F(ImageFiles, ExrBadInputThrowsNamingTheFile) {
   expect_error([&] { write_exr(path("d.exr"), 2, 3, {{"R", plane.data()}, {"R", plane.data()}}); }, {"d.exr", "twice"});
   expect_error([&] { write_exr(path("e.exr"), 2, 3, {{"", plane.data()}}); }, {"e.exr", "empty name"});
   expect_error([&] { write_exr(path("p.exr"), 2, 3, {{"R", nullptr}}); }, {"p.exr", "no data"});
-  expect_error([&] { read_exr(path("missing.exr")); }, {"missing.exr", "cannot open"});
+  expect_error([&] { read_exr(path("missing.exr")); }, {"missing.exr", "no such file"});
   write_bytes("garbage.exr", std::vector<std::uint8_t>(64, 0x42));
   expect_error([&] { read_exr(path("garbage.exr")); }, {"garbage.exr", "not an OpenEXR"});
   // A valid header followed by missing pixel data, and a valid magic number followed by noise.

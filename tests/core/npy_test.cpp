@@ -88,7 +88,7 @@ TEST(Npy, BadFilesGiveClearErrors) {
   noshape.replace(noshape.find("'shape'"), 7, "'shope'");
   write_text_atomic(tmp("noshape.npy"), noshape);
   expect_error_containing(tmp("noshape.npy"), "no shape");
-  expect_error_containing(tmp("missing.npy"), "cannot open");
+  expect_error_containing(tmp("missing.npy"), "missing.npy: no such file");
   // Regression (issue 15): hostile shapes. The header keeps its length: the padding shrinks as the shape grows.
   auto with_shape = [&](const std::string& name, const std::string& shape) {
     std::string t = text;

@@ -129,6 +129,28 @@ def test_strided_input_is_accepted(radar):
     assert np.array_equal(r2s2.range_doppler(view, radar), r2s2.range_doppler(adc, radar))
 
 
+def test_inputs_are_not_copied_or_changed_and_out_is_filled_in_place(radar):
+    adc = r2s2.point_target_cube(radar, [point_target(radar, 30, 2, -15.0)], noise_power=1e-6, seed=2)
+    processor = r2s2.RangeDopplerProcessor(radar, threads=2)
+    expected = processor.process(adc)
+    out = np.full(expected.shape, np.nan, np.complex64)
+    returned = processor.process(adc, out=out)
+    assert returned is out  # written in place, no new array
+    assert np.array_equal(out, expected)
+    with pytest.raises(ValueError, match=r"out: expected shape \(16, 128, 48\)"):
+        processor.process(adc, out=np.zeros((16, 128, 47), np.complex64))
+    with pytest.raises(ValueError, match="out: must be writeable"):
+        frozen = np.zeros(expected.shape, np.complex64)
+        frozen.flags.writeable = False
+        processor.process(adc, out=frozen)
+    # A baseline completes a copy: the caller's cube (viewed, not copied, on the way in) is left as it was.
+    ula = r2s2.extract_ula(expected, radar)
+    before = ula.copy()
+    known = [6 <= c <= 9 for c in range(16)]
+    r2s2.reconstruct_channels(ula, known, "zero_fill")
+    assert np.array_equal(ula, before)
+
+
 def test_stubs_name_every_exported_function():
     """The .pyi stubs editors complete from list every public name the module exports."""
     import ast

@@ -5,11 +5,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "checkpoint_io.h"
+#include "r2s2/train/checkpoint.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
 #include "r2s2/train/partition.h"
@@ -77,6 +79,49 @@ TEST(Checkpoint, UnknownMetadataKeysAreErrorsNamingFileAndKey) {
   detail::save_checkpoint(path, small_checkpoint());
   edit_meta(path, [](nlohmann::json& m) { m.erase("best_epoch"); });
   EXPECT_NE(load_error(path).find("'best_epoch': is required but missing"), std::string::npos) << load_error(path);
+}
+
+// Rewrites one entry of a saved checkpoint's top-level dict, leaving the stored checksum as it was.
+void edit_entry(const std::string& path, const char* key, const c10::IValue& value) {
+  const std::vector<std::uint8_t> raw = read_binary_file(path);
+  c10::IValue top = torch::jit::pickle_load(std::vector<char>(raw.begin(), raw.end()));
+  top.toGenericDict().insert_or_assign(key, value);
+  const std::vector<char> bytes = torch::jit::pickle_save(top);
+  write_file_atomic(path, bytes.data(), bytes.size());
+}
+
+TEST(Checkpoint, CorruptedTensorBytesFailTheChecksum) {
+  const std::string path = test::temp_dir("checkpoint_checksum") + "/run.pt";
+  detail::CheckpointData d = small_checkpoint();
+  d.model["weight"] = torch::arange(8, torch::kFloat32);
+  detail::save_checkpoint(path, d);
+  ASSERT_EQ(load_error(path), "");
+  EXPECT_TRUE(torch::equal(detail::load_checkpoint(path).model.at("weight"), d.model.at("weight")));
+  // One weight changed by one ulp: the pickle still reads, the checksum does not match.
+  c10::Dict<std::string, at::Tensor> model;
+  at::Tensor w = torch::arange(8, torch::kFloat32);
+  w[3] = std::nextafter(3.0f, 4.0f);
+  model.insert("weight", w);
+  edit_entry(path, "model", model);
+  const std::string msg = load_error(path);
+  EXPECT_NE(msg.find(path + ": checksum mismatch"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("corrupted"), std::string::npos) << msg;
+  // The same for the metadata-only reader that eval and --init use first.
+  EXPECT_THROW(read_checkpoint_info(path), Error);
+}
+
+TEST(Checkpoint, VersionOneNeedsAnExplicitUpgrade) {
+  const std::string dir = test::temp_dir("checkpoint_v1");
+  detail::CheckpointData d = small_checkpoint();
+  d.model["weight"] = torch::ones({3}, torch::kFloat32);
+  detail::save_checkpoint(dir + "/old.pt", d);
+  edit_entry(dir + "/old.pt", "version", c10::IValue(static_cast<std::int64_t>(1)));  // as version 1 wrote it
+  const std::string msg = load_error(dir + "/old.pt");
+  EXPECT_NE(msg.find("version 1 carries no checksum"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("r2s2 upgrade-checkpoint"), std::string::npos) << msg;
+  upgrade_checkpoint(dir + "/old.pt", dir + "/new.pt");
+  EXPECT_EQ(load_error(dir + "/new.pt"), "");
+  EXPECT_TRUE(torch::equal(detail::load_checkpoint(dir + "/new.pt").model.at("weight"), d.model.at("weight")));
 }
 
 }  // namespace

@@ -474,9 +474,13 @@ TEST(ModelCheckpoint, OldCheckpointWithoutArchLoadsAsUNet) {
   for (const char* key : {"arch", "equivariant", "local_kernel", "local_width", "local_layers", "channels_last", "bf16"})
     ASSERT_EQ(cfg["model"].erase(key), 1u) << key;
   top.insert_or_assign("config", cfg.dump(2));
+  // Those builds wrote version 1, without the checksum; such a file loads after `r2s2 upgrade-checkpoint`.
+  top.insert_or_assign("version", static_cast<std::int64_t>(1));
+  ASSERT_TRUE(top.erase("checksum"));
   const std::vector<char> bytes = torch::jit::pickle_save(c10::IValue(top));
-  const std::string old_path = dir + "/old.pt";
-  write_file_atomic(old_path, bytes.data(), bytes.size());
+  const std::string v1_path = dir + "/old_v1.pt", old_path = dir + "/old.pt";
+  write_file_atomic(v1_path, bytes.data(), bytes.size());
+  upgrade_checkpoint(v1_path, old_path);
   const CheckpointInfo info = read_checkpoint_info(old_path);
   EXPECT_EQ(info.config.model.arch, ModelArch::UNet);
   EXPECT_FALSE(info.config.model.equivariant);

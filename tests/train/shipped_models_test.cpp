@@ -20,6 +20,7 @@
 #include "r2s2/core/point_targets.h"
 #include "r2s2/core/radar_config.h"
 #include "r2s2/train/checkpoint.h"
+#include "r2s2/train/evaluate.h"
 #include "r2s2/train/reconstructor.h"
 #include "r2s2/train/trainer.h"
 
@@ -212,6 +213,25 @@ TEST(ShippedModels, ExportedModelCannotBeResumed) {
     EXPECT_NE(std::string(e.what()).find("no optimizer state"), std::string::npos) << e.what();
   }
   fs::remove_all(run);
+}
+
+TEST(ShippedModels, MissingListIsRefusedForAModelWithFixedInputs) {
+  const auto models = shipped_models();
+  const auto it = std::find_if(models.begin(), models.end(), [](const ShippedModel& m) { return m.task == "superres"; });
+  ASSERT_NE(it, models.end());
+  // A superres model always fills its own outer channels; a --missing list used to be ignored silently.
+  InferOptions o;
+  o.model_path = it->checkpoint;
+  o.input_path = testing::TempDir() + "/unused.npy";
+  o.out_dir = testing::TempDir() + "/infer_missing";
+  o.missing = {3};
+  try {
+    infer(o);
+    FAIL() << "--missing was accepted for a superres model";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is a 'superres' model"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--missing applies only to 'missing' models"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -339,7 +339,7 @@ TEST_F(TrainTest, InferCompletesFramesAndFindsDeadChannels) {
   const int dead = radar_.azimuth_ula().channels[5];
   for (std::size_t l = 0; l < adc.dim(1); ++l)
     for (std::size_t k = 0; k < adc.dim(2); ++k) adc(dead, l, k) = cfloat(0, 0);
-  write_cube_npy(in_dir + "/frame.npy", adc);
+  write_real_cube_npy(in_dir + "/frame.npy", adc);  // the tiny radar samples real
   InferOptions o;
   o.model_path = s.best_path;
   o.input_path = in_dir + "/frame.npy";

@@ -6,6 +6,7 @@
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "r2s2/core/detail/json_strict.h"
@@ -20,7 +21,8 @@ using r2s2::detail::parse_json;
 
 namespace {
 
-constexpr int kCheckpointVersion = 1;
+// Version 2 added "checksum"; version 1 files are read only by upgrade_checkpoint.
+constexpr int kCheckpointVersion = 2;
 constexpr int kStepColumns = 8;  // total, six terms, learning rate
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -118,6 +120,56 @@ std::map<std::string, torch::Tensor> from_dict(const c10::IValue& v, const std::
   return out;
 }
 
+// FNV-1a 64 over everything a checkpoint holds besides itself: config and meta text, then every tensor by
+// name (dtype, shape, bytes), adam_step and step_losses. Catches flipped or truncated tensor bytes that
+// the pickle reader accepts.
+class Fnv1a64 {
+ public:
+  void add(const void* data, std::size_t n) {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ p[i]) * 1099511628211ULL;
+  }
+  void add(const std::string& s) {
+    add_int(static_cast<std::int64_t>(s.size()));
+    add(s.data(), s.size());
+  }
+  void add_int(std::int64_t v) { add(&v, sizeof v); }
+  void add(const torch::Tensor& t) {
+    const torch::Tensor c = t.detach().to(torch::kCPU).contiguous();
+    add_int(static_cast<std::int64_t>(c.scalar_type()));
+    add_int(c.dim());
+    for (std::int64_t d : c.sizes()) add_int(d);
+    add(c.data_ptr(), static_cast<std::size_t>(c.numel()) * c.element_size());
+  }
+  void add(const std::map<std::string, torch::Tensor>& tensors) {
+    add_int(static_cast<std::int64_t>(tensors.size()));
+    for (const auto& [name, t] : tensors) {
+      add(name);
+      add(t);
+    }
+  }
+  std::string hex() const {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  std::uint64_t h_ = 1469598103934665603ULL;
+};
+
+std::string content_checksum(const std::string& config, const std::string& meta, const CheckpointData& d,
+                             const torch::Tensor& step_losses) {
+  Fnv1a64 h;
+  h.add(config);
+  h.add(meta);
+  h.add(d.model);
+  h.add(d.optimizer);
+  h.add_int(d.adam_step);
+  h.add(step_losses);
+  return h.hex();
+}
+
 void write_bytes(const std::string& path, const std::vector<char>& bytes) {
   write_file_atomic(path, bytes.data(), bytes.size());
 }
@@ -130,10 +182,11 @@ std::vector<char> pickle_tensor_dict(const std::map<std::string, torch::Tensor>&
 
 void save_checkpoint(const std::string& path, const CheckpointData& data) {
   c10::impl::GenericDict top(c10::StringType::get(), c10::AnyType::get());
+  const std::string config = train_config_to_json(data.info.config), meta = meta_to_json(data.info);
   top.insert("format", std::string("r2s2-checkpoint"));
   top.insert("version", kCheckpointVersion);
-  top.insert("config", train_config_to_json(data.info.config));
-  top.insert("meta", meta_to_json(data.info));
+  top.insert("config", config);
+  top.insert("meta", meta);
   top.insert("model", to_dict(data.model));
   top.insert("optimizer", to_dict(data.optimizer));
   top.insert("adam_step", data.adam_step);
@@ -144,10 +197,11 @@ void save_checkpoint(const std::string& path, const CheckpointData& data) {
     for (int c = 0; c < kStepColumns && c < static_cast<int>(steps[i].size()); ++c)
       acc[static_cast<std::int64_t>(i)][c] = steps[i][c];
   top.insert("step_losses", t);
+  top.insert("checksum", content_checksum(config, meta, data, t));
   write_bytes(path, torch::jit::pickle_save(c10::IValue(top)));
 }
 
-CheckpointData load_checkpoint(const std::string& path, bool with_tensors) {
+CheckpointData load_checkpoint(const std::string& path, bool with_tensors, bool accept_version_1) {
   if (!file_exists(path)) throw Error(path + ": checkpoint not found");
   const std::vector<std::uint8_t> raw = read_binary_file(path);
   c10::IValue v;
@@ -164,24 +218,45 @@ CheckpointData load_checkpoint(const std::string& path, bool with_tensors) {
   };
   if (!get("format").isString() || get("format").toStringRef() != "r2s2-checkpoint")
     throw Error(path + ": not an r2s2 checkpoint (exported weights cannot be resumed or evaluated)");
-  if (get("version").toInt() != kCheckpointVersion)
-    throw Error(path + ": checkpoint version " + std::to_string(get("version").toInt()) + ", this build reads " +
+  auto typed = [&](const char* key, bool ok, const char* what) {
+    if (!ok) throw Error(path + ": checkpoint entry '" + key + "' is not " + what);
+    return top.at(key);
+  };
+  const std::int64_t version = typed("version", get("version").isInt(), "an integer").toInt();
+  if (version == 1 && !accept_version_1)
+    throw Error(path + ": checkpoint version 1 carries no checksum, and this build reads version " +
+                std::to_string(kCheckpointVersion) + "; convert a file you trust with `r2s2 upgrade-checkpoint --model " +
+                path + " --out NEW.pt`");
+  if (version != kCheckpointVersion && version != 1)
+    throw Error(path + ": checkpoint version " + std::to_string(version) + ", this build reads " +
                 std::to_string(kCheckpointVersion));
   CheckpointData d;
-  d.info.config = train_config_from_json(get("config").toStringRef(), path + " (config)");
-  meta_from_json(get("meta").toStringRef(), path, d.info);
+  const std::string config = typed("config", get("config").isString(), "a string").toStringRef();
+  const std::string meta = typed("meta", get("meta").isString(), "a string").toStringRef();
+  d.info.config = train_config_from_json(config, path + " (config)");
+  meta_from_json(meta, path, d.info);
   d.info.partition = make_partition(d.info.config.task, d.info.ula_channels);
-  d.adam_step = get("adam_step").toInt();
-  auto steps = get("step_losses").toTensor();
-  if (steps.dim() != 2 || steps.size(1) != kStepColumns) throw Error(path + ": malformed step_losses");
+  d.adam_step = typed("adam_step", get("adam_step").isInt(), "an integer").toInt();
+  auto steps = typed("step_losses", get("step_losses").isTensor(), "a tensor").toTensor();
+  if (steps.dim() != 2 || steps.size(1) != kStepColumns || steps.scalar_type() != torch::kFloat64)
+    throw Error(path + ": malformed step_losses");
+  d.model = from_dict(get("model"), path, "model");
+  d.optimizer = from_dict(get("optimizer"), path, "optimizer");
+  if (version == kCheckpointVersion) {
+    const std::string stored = typed("checksum", get("checksum").isString(), "a string").toStringRef();
+    const std::string actual = content_checksum(config, meta, d, steps);
+    if (stored != actual)
+      throw Error(path + ": checksum mismatch (stored " + stored + ", contents hash to " + actual +
+                  "): the file is corrupted; retrain, or restore it from its source");
+  }
+  if (!with_tensors) {
+    d.model.clear();
+    d.optimizer.clear();
+  }
   auto acc = steps.accessor<double, 2>();
   d.info.step_losses.assign(static_cast<std::size_t>(steps.size(0)), std::vector<double>(kStepColumns));
   for (std::int64_t i = 0; i < steps.size(0); ++i)
     for (int c = 0; c < kStepColumns; ++c) d.info.step_losses[static_cast<std::size_t>(i)][c] = acc[i][c];
-  if (with_tensors) {
-    d.model = from_dict(get("model"), path, "model");
-    d.optimizer = from_dict(get("optimizer"), path, "optimizer");
-  }
   return d;
 }
 
@@ -220,6 +295,10 @@ void export_weights(const std::string& checkpoint_path, const std::string& out_p
   auto d = detail::load_checkpoint(checkpoint_path, true);
   auto bytes = detail::pickle_tensor_dict(d.model);
   write_file_atomic(out_path, bytes.data(), bytes.size());
+}
+
+void upgrade_checkpoint(const std::string& checkpoint_path, const std::string& out_path) {
+  detail::save_checkpoint(out_path, detail::load_checkpoint(checkpoint_path, true, true));
 }
 
 void export_model(const std::string& checkpoint_path, const std::string& out_path) {

@@ -17,7 +17,8 @@ struct CheckpointData {
 };
 
 void save_checkpoint(const std::string& path, const CheckpointData& data);
-CheckpointData load_checkpoint(const std::string& path, bool with_tensors = true);
+// Verifies the checksum (version 2). accept_version_1 reads an older file without one (upgrade_checkpoint only).
+CheckpointData load_checkpoint(const std::string& path, bool with_tensors = true, bool accept_version_1 = false);
 
 // Named parameters and buffers of a module, detached (what "model" holds).
 std::map<std::string, torch::Tensor> module_state(torch::nn::Module& module);

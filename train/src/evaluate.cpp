@@ -378,6 +378,10 @@ InferSummary infer(const InferOptions& opt) {
   Reconstructor model(opt.model_path, opt.threads);
   const Partition& part = model.partition();
   const RadarConfig radar = opt.radar_path.empty() ? model.radar() : load_radar_config(opt.radar_path);
+  // Superres and sparse models always fill their own fixed positions; a --missing list would be ignored.
+  if (!opt.missing.empty() && part.kind != TaskKind::Missing)
+    throw Error("--missing: " + opt.model_path + " is a '" + task_name(part.kind) +
+                "' model, whose known channels are fixed by its task; --missing applies only to 'missing' models");
   std::vector<std::string> inputs;
   namespace fs = std::filesystem;
   if (fs::is_directory(opt.input_path)) {
@@ -394,7 +398,7 @@ InferSummary infer(const InferOptions& opt) {
   for (const auto& in : inputs) {
     InferFrame f;
     f.input = in;
-    const AdcCube adc = read_cube_npy(in);
+    const AdcCube adc = read_adc_cube(in, radar);
     auto t0 = Clock::now();
     RangeDopplerCube rd = model.ula_range_doppler(adc, radar);
     restrict_to_array(rd, part);

@@ -41,27 +41,71 @@ class Array3 {
  public:
   Array3() = default;
   Array3(std::size_t n0, std::size_t n1, std::size_t n2, T fill = T())
-      : n_{n0, n1, n2}, data_(n0 * n1 * n2, fill) {}
+      : n_{n0, n1, n2}, data_(n0 * n1 * n2, fill), ptr_(data_.data()) {}
+
+  // A view of n0 x n1 x n2 elements that someone else owns (a NumPy array's buffer), so inputs cross
+  // without a copy. The owner keeps the memory alive while the view is used. Copying a view copies the
+  // elements into an owning array; moving it moves the view.
+  static Array3 view(T* data, std::size_t n0, std::size_t n1, std::size_t n2) {
+    Array3 a;
+    a.n_[0] = n0, a.n_[1] = n1, a.n_[2] = n2;
+    a.ptr_ = data;
+    return a;
+  }
+  bool is_view() const { return ptr_ != nullptr && data_.empty(); }
+
+  Array3(const Array3& o) : n_{o.n_[0], o.n_[1], o.n_[2]}, data_(o.ptr_, o.ptr_ + o.size()), ptr_(data_.data()) {}
+  Array3(Array3&& o) noexcept
+      : n_{o.n_[0], o.n_[1], o.n_[2]}, ptr_(o.is_view() ? o.ptr_ : nullptr) {
+    if (!o.is_view()) {
+      data_ = std::move(o.data_);
+      ptr_ = data_.data();
+    }
+    o.reset();
+  }
+  Array3& operator=(const Array3& o) {
+    if (this != &o) *this = Array3(o);
+    return *this;
+  }
+  Array3& operator=(Array3&& o) noexcept {
+    if (this != &o) {
+      n_[0] = o.n_[0], n_[1] = o.n_[1], n_[2] = o.n_[2];
+      if (o.is_view()) {
+        data_.clear();
+        data_.shrink_to_fit();
+        ptr_ = o.ptr_;
+      } else {
+        data_ = std::move(o.data_);
+        ptr_ = data_.data();
+      }
+      o.reset();
+    }
+    return *this;
+  }
 
   std::size_t dim(int axis) const { return n_[axis]; }
-  std::size_t size() const { return data_.size(); }
-  bool empty() const { return data_.empty(); }
-  T& operator()(std::size_t i, std::size_t j, std::size_t k) { return data_[(i * n_[1] + j) * n_[2] + k]; }
-  const T& operator()(std::size_t i, std::size_t j, std::size_t k) const {
-    return data_[(i * n_[1] + j) * n_[2] + k];
-  }
-  T* data() { return data_.data(); }
-  const T* data() const { return data_.data(); }
+  std::size_t size() const { return n_[0] * n_[1] * n_[2]; }
+  bool empty() const { return size() == 0; }
+  T& operator()(std::size_t i, std::size_t j, std::size_t k) { return ptr_[(i * n_[1] + j) * n_[2] + k]; }
+  const T& operator()(std::size_t i, std::size_t j, std::size_t k) const { return ptr_[(i * n_[1] + j) * n_[2] + k]; }
+  T* data() { return ptr_; }
+  const T* data() const { return ptr_; }
   // Pointer to the contiguous last-axis row (i, j, :).
-  T* row(std::size_t i, std::size_t j) { return data_.data() + (i * n_[1] + j) * n_[2]; }
-  const T* row(std::size_t i, std::size_t j) const { return data_.data() + (i * n_[1] + j) * n_[2]; }
+  T* row(std::size_t i, std::size_t j) { return ptr_ + (i * n_[1] + j) * n_[2]; }
+  const T* row(std::size_t i, std::size_t j) const { return ptr_ + (i * n_[1] + j) * n_[2]; }
   // Pointer to the contiguous plane (i, :, :).
-  T* plane(std::size_t i) { return data_.data() + i * n_[1] * n_[2]; }
-  const T* plane(std::size_t i) const { return data_.data() + i * n_[1] * n_[2]; }
+  T* plane(std::size_t i) { return ptr_ + i * n_[1] * n_[2]; }
+  const T* plane(std::size_t i) const { return ptr_ + i * n_[1] * n_[2]; }
 
  private:
+  void reset() {
+    n_[0] = n_[1] = n_[2] = 0;
+    data_.clear();
+    ptr_ = nullptr;
+  }
   std::size_t n_[3] = {0, 0, 0};
   std::vector<T, AlignedAllocator<T>> data_;
+  T* ptr_ = nullptr;  // data_.data(), or the viewed memory
 };
 
 template <class T>

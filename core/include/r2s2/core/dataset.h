@@ -51,13 +51,21 @@ void save_dataset_manifest(const std::string& dataset_dir, const DatasetManifest
 std::string dataset_manifest_to_json(const DatasetManifest& manifest);
 DatasetManifest dataset_manifest_from_json(const std::string& text, const std::string& source);
 
-// Reads one frame and checks its shape against the manifest's radar; errors name the file.
+// Reads an ADC cube file and checks its shape and dtype against the radar: (virtual channel, chirp, sample),
+// and no complex samples for a real-sampling radar. Errors name the file and what was expected.
+AdcCube read_adc_cube(const std::string& path, const RadarConfig& radar);
+// True when frame `index` exists with a complete file of the radar's layout (header and size checked, data
+// not read). A torn or truncated frame counts as not done, so a rerun redoes it.
+bool dataset_frame_complete(const std::string& dataset_dir, const RadarConfig& radar, int index);
+// Reads one frame and checks it against the manifest's radar (read_adc_cube); errors name the file.
 AdcCube read_dataset_frame(const std::string& dataset_dir, const DatasetManifest& manifest, int index);
 // Writes one frame atomically in the dtype the radar's sampling calls for.
 void write_dataset_frame(const std::string& dataset_dir, const RadarConfig& radar, int index, const AdcCube& cube);
 
 // Combines manifests of shards of one dataset (same radar, disjoint frames) into one, sorted by index.
-DatasetManifest merge_dataset_manifests(const std::vector<DatasetManifest>& shards);
+// `sources` (optional, one per shard) names each in errors, e.g. its part manifest's path.
+DatasetManifest merge_dataset_manifests(const std::vector<DatasetManifest>& shards,
+                                        const std::vector<std::string>& sources = {});
 
 // Assigns splits by group, never by frame: a deterministic hash of (seed, group) sends about
 // validation_fraction of the groups to Validation; with a single group, later frames go to Validation.

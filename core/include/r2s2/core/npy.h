@@ -18,7 +18,17 @@ struct NpyArray {
   std::size_t element_count() const;
 };
 
+// What an .npy header says, checked against the file's size: a truncated or oversized file is an error.
+struct NpyHeader {
+  NpyDtype dtype = NpyDtype::Float32;
+  std::vector<std::size_t> shape;
+  std::size_t data_offset = 0;  // bytes, where the element data starts
+  std::size_t data_bytes = 0;   // bytes of element data, shape x dtype size
+};
+
 NpyArray read_npy(const std::string& path);
+// Reads only the header (a cheap completeness check for large files); errors name path.
+NpyHeader read_npy_header(const std::string& path);
 // Parses an in-memory .npy image; `source` names it in errors.
 NpyArray parse_npy(const std::vector<std::uint8_t>& file_bytes, const std::string& source);
 void write_npy(const std::string& path, const NpyArray& array);

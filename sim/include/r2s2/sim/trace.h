@@ -13,6 +13,11 @@
 
 namespace r2s2::sim {
 
+// Documented limits, checked before anything is allocated (docs/reliability.md). Raise them here and rebuild.
+inline constexpr double kMaxPrimaryRays = 134217728.0;        // 2^27 primary rays per frame (ray_spacing_deg)
+inline constexpr std::int64_t kMaxCameraPixels = 67108864;    // 2^26 pixels (8192 x 8192) per camera image
+inline constexpr int kMaxBounces = 8;                          // surface interactions per path (max_bounces)
+
 struct TraceOptions {
   double ray_spacing_deg = 0.0;      // deg, angular step between primary rays in azimuth and elevation; 0 = half the
                                      // direction cell at boresight, clamped to [0.05, 0.5] (0.5 for paper-16ch)

@@ -2,10 +2,12 @@
 // Checkpoints (RUN/last.pt, RUN/best.pt) and weight export.
 //
 // A checkpoint is a file in PyTorch's torch.save format (zip archive of a pickled dict), written atomically:
-//   {"format": "r2s2-checkpoint", "version": 1,
+//   {"format": "r2s2-checkpoint", "version": 2,
 //    "config": TRAIN.json text (resolved), "meta": JSON text (radar, ULA size, normalisation, epoch, step,
 //    best validation loss, per-epoch records), "model": {name: tensor}, "optimizer": {name: tensor},
-//    "adam_step": int, "step_losses": float64 tensor (steps, 8) = total, the six loss terms, learning rate}
+//    "adam_step": int, "step_losses": float64 tensor (steps, 8) = total, the six loss terms, learning rate,
+//    "checksum": "fnv1a64:HEX" of config, meta, every tensor (name, dtype, shape, bytes), adam_step and
+//    step_losses, checked on every load: a corrupted file is an error naming it}
 // Exported weights are just {name: tensor} of the model; Python loads either with torch.load (see
 // docs/training.md for the snippet and bench/train/r2s2_model.py for the matching PyTorch module).
 #include <cstdint>
@@ -46,6 +48,10 @@ struct CheckpointInfo {
 
 // Reads everything but the tensors. Throws r2s2::Error naming the file on a malformed checkpoint.
 CheckpointInfo read_checkpoint_info(const std::string& path);
+
+// Rewrites a version-1 checkpoint (no checksum) as version 2, with its checksum; a version-2 file is verified
+// and rewritten unchanged. Only for files you trust: a version-1 file has nothing to verify against. Atomic.
+void upgrade_checkpoint(const std::string& checkpoint_path, const std::string& out_path);
 
 // Writes the checkpoint's model weights as a torch.load-able {name: tensor} dict (atomic).
 void export_weights(const std::string& checkpoint_path, const std::string& out_path);

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -72,6 +74,16 @@ class ObjectReader {
       if (!v.is_boolean()) fail(key, "must be a boolean");
     } else if constexpr (std::is_integral_v<T>) {
       if (!v.is_number_integer()) fail(key, "must be an integer");
+      // nlohmann converts out-of-range integers silently (2^40 into an int gives 0), so range-check first.
+      const bool fits = v.is_number_unsigned()
+                            ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                            : (v.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                               (v.get<std::int64_t>() < 0 ||
+                                static_cast<std::uint64_t>(v.get<std::int64_t>()) <=
+                                    static_cast<std::uint64_t>(std::numeric_limits<T>::max())));
+      if (!fits)
+        fail(key, "is " + v.dump() + ", outside the range of " + (std::is_signed_v<T> ? "a signed " : "an unsigned ") +
+                      std::to_string(8 * sizeof(T)) + "-bit integer");
     } else if constexpr (std::is_floating_point_v<T>) {
       if (!v.is_number()) fail(key, "must be a number");
       if (v.is_number_float() && !std::isfinite(v.get<double>())) fail(key, "must be finite");
