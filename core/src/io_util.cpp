@@ -98,6 +98,9 @@ json parse_json(const std::string& text, const std::string& source) {
     return json::parse(text);
   } catch (const json::parse_error& e) {
     throw Error(source + ": malformed JSON: " + e.what());
+  } catch (const json::exception& e) {
+    // e.g. out_of_range.406: a number such as 1e400 that no double holds.
+    throw Error(source + ": malformed JSON: " + e.what());
   }
 }
 

@@ -71,6 +71,14 @@ TEST(BadInput, IntegerOutOfRangeIsNotWrapped) {
   EXPECT_NE(msg.find("1099511627776, outside the range of a signed 32-bit integer"), std::string::npos) << msg;
 }
 
+TEST(BadInput, NumberBeyondDoubleIsMalformedJson) {
+  // Found by fuzz_radar_config: nlohmann reports 1e400 as out_of_range, not as a parse error, and it escaped
+  // as an undocumented exception type.
+  const std::string msg = error_of([&] { radar_config_from_json(R"({"name": "x", "waveform": {"sample_rate_hz": 5e8147}})", "huge.json"); });
+  EXPECT_NE(msg.find("huge.json: malformed JSON"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("number overflow"), std::string::npos) << msg;
+}
+
 TEST(BadInput, NpyHeaderChecksTheFileSizeWithoutReadingTheData) {
   Scratch dir("npy_header");
   const std::string path = dir.file("cube.npy");
