@@ -45,6 +45,13 @@ if(R2S2_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# libFuzzer targets for the file readers (tests/fuzz/README.md); scripts/fuzz.sh configures this with clang.
+option(R2S2_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; see scripts/fuzz.sh)" OFF)
+if(R2S2_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+endif()
+
 # The Python module: Debian's /usr/bin/python3 (not whichever python3 comes first on PATH), when present.
 option(R2S2_PYTHON "Build the Python module r2s2 (pybind11)" ON)
 if(R2S2_PYTHON)

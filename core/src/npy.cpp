@@ -176,7 +176,7 @@ Array3<cfloat> read_cube_npy(const std::string& path) {
   const std::size_t n = cube.size();
   cfloat* dst = cube.data();
   if (a.dtype == NpyDtype::Complex64) {
-    std::memcpy(dst, a.bytes.data(), n * sizeof(cfloat));
+    if (n > 0) std::memcpy(dst, a.bytes.data(), n * sizeof(cfloat));  // an empty cube has no buffers to copy
   } else if (a.dtype == NpyDtype::Float32) {
     const float* src = reinterpret_cast<const float*>(a.bytes.data());
     for (std::size_t i = 0; i < n; ++i) dst[i] = cfloat(src[i], 0.0f);

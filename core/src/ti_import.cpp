@@ -3,6 +3,7 @@
 #include "r2s2/core/ti_import.h"
 
 #include <algorithm>
+#include <limits>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -60,7 +61,11 @@ CaptureRecording::CaptureRecording(const CaptureDescription& capture, const std:
     throw Error(what + ": too short for one frame: expected at least " + bytes_text(offset + frame) + " (byte offset " +
                 std::to_string(offset) + " + one " + std::to_string(frame) + "-byte frame), found " +
                 bytes_text(data_bytes_));
-  complete_frames_ = static_cast<int>((data_bytes_ - offset) / frame);
+  const std::size_t frames = (data_bytes_ - offset) / frame;
+  if (frames > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw Error(what + ": " + std::to_string(frames) + " frames is more than a recording can index (" +
+                std::to_string(std::numeric_limits<int>::max()) + ")");
+  complete_frames_ = static_cast<int>(frames);
   trailing_bytes_ = (data_bytes_ - offset) % frame;
   const int expected = capture_.recording.expected_frames;
   if (expected > 0 && complete_frames_ != expected) {
@@ -156,6 +161,12 @@ void CaptureRecording::index_packets() {
                   std::to_string(missing) + " packets missing by sequence number but " + bytes_text(gap) +
                   " missing by byte count (expected " + std::to_string(missing) + " x recording.packet_payload_bytes = " +
                   std::to_string(missing * payload) + ")");
+    // Real captures drop a few packets; a header claiming more lost data than the files hold is damage (a
+    // corrupt sequence number or byte count), and would otherwise be zero-filled into a huge recording.
+    if (missing > 0 && packets_.lost_bytes + gap > file_bytes_total_)
+      throw Error("capture '" + capture_.name + "': packet " + std::to_string(seq) + " at " + where(pos) + " claims " +
+                  bytes_text(packets_.lost_bytes + gap) + " lost in all, more than the " + bytes_text(file_bytes_total_) +
+                  " the recording files hold: a damaged packet header, or not a Raw packet file");
     if (missing > 0) {
       packets_.lost_packets += missing;
       packets_.lost_bytes += gap;

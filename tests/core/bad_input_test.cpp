@@ -94,6 +94,15 @@ TEST(BadInput, NpyHeaderChecksTheFileSizeWithoutReadingTheData) {
   EXPECT_NE(msg.find("cube.npy: truncated data: expected 192 bytes, found 187"), std::string::npos) << msg;
 }
 
+TEST(BadInput, EmptyComplexCubeReadsWithoutUndefinedBehaviour) {
+  // Found by fuzz_npy under UBSan: a (0, 3, 2) complex64 cube passed a null pointer to memcpy.
+  Scratch dir("empty_cube");
+  write_cube_npy(dir.file("empty.npy"), Array3<cfloat>(0, 3, 2));
+  const Array3<cfloat> cube = read_cube_npy(dir.file("empty.npy"));
+  EXPECT_EQ(cube.size(), 0u);
+  EXPECT_EQ(cube.dim(1), 3u);
+}
+
 TEST(BadInput, AdcCubeOfTheWrongLayoutIsRefused) {
   Scratch dir("adc_layout");
   const RadarConfig real_radar = load_radar_config(test::preset("paper-16ch"));

@@ -284,6 +284,27 @@ TEST(TiImport, RawPacketFilesWithALostPacketAreZeroFilled) {
   fs::remove_all(b.dir);
 }
 
+TEST(TiImport, PacketHeaderClaimingMoreLossThanTheFilesHoldIsRefused) {
+  // Found by the fuzz_dca1000 harness: a last packet whose sequence number and byte count jump by ~1e12
+  // bytes was accepted as lost data, and the frame count wrapped (or import zero-filled billions of frames).
+  Bench b = make_bench("import_huge_gap", 3, 0);
+  constexpr std::size_t kPayload = 64;
+  std::vector<std::uint8_t> raw = test::packetize(b.stream, kPayload);
+  const std::size_t packets = raw.size() / (kPayload + 10);
+  const std::uint64_t seq = 0xFFFFFFFFull, count = (seq - 1) * kPayload;  // consistent, and absurd
+  const std::size_t last = (packets - 1) * (kPayload + 10);
+  for (int k = 0; k < 4; ++k) raw[last + k] = static_cast<std::uint8_t>(seq >> (8 * k));
+  for (int k = 0; k < 6; ++k) raw[last + 4 + k] = static_cast<std::uint8_t>(count >> (8 * k));
+  fs::create_directories(b.dir + "/rec");
+  test::write_bytes(b.dir + "/rec/cap_0.bin", raw);
+  b.description["recording"]["file_format"] = "dca1000_raw_packets";
+  b.description["recording"]["packet_payload_bytes"] = kPayload;
+  const std::string e = error_of(load(b));
+  EXPECT_NE(e.find("lost in all, more than the"), std::string::npos) << e;
+  EXPECT_NE(e.find("cap_0.bin"), std::string::npos) << e;
+  fs::remove_all(b.dir);
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // The shared AWR1843 road recording.
 

@@ -90,6 +90,16 @@ void edit_entry(const std::string& path, const char* key, const c10::IValue& val
   write_file_atomic(path, bytes.data(), bytes.size());
 }
 
+TEST(Checkpoint, UlaSizeTheRadarCannotHaveIsRefused) {
+  // Found by the fuzz_checkpoint_meta harness: ula_channels 2e9 made make_partition loop and grow toward 8 GB.
+  const std::string path = test::temp_dir("checkpoint_ula") + "/run.pt";
+  detail::save_checkpoint(path, small_checkpoint());
+  edit_meta(path, [](nlohmann::json& m) { m["ula_channels"] = 2000000000; });
+  const std::string msg = load_error(path);
+  EXPECT_NE(msg.find("'ula_channels': is 2000000000"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("-element azimuth ULA"), std::string::npos) << msg;
+}
+
 TEST(Checkpoint, CorruptedTensorBytesFailTheChecksum) {
   const std::string path = test::temp_dir("checkpoint_checksum") + "/run.pt";
   detail::CheckpointData d = small_checkpoint();

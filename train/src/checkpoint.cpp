@@ -73,6 +73,11 @@ void meta_from_json(const std::string& text, const std::string& path, Checkpoint
   ObjectReader r(doc, source, "");
   info.radar = radar_config_from_json(r.raw("radar").dump(), path + " (radar)");
   info.ula_channels = r.get<int>("ula_channels");
+  // The partition is rebuilt from it: a value the radar cannot have would size it without bound.
+  const std::size_t ula = info.radar.azimuth_ula().channels.size();
+  if (info.ula_channels < 2 || static_cast<std::size_t>(info.ula_channels) != ula)
+    r.fail("ula_channels", "is " + std::to_string(info.ula_channels) + ", but the checkpoint's radar '" + info.radar.name +
+                               "' has a " + std::to_string(ula) + "-element azimuth ULA");
   ObjectReader norm = r.child("normalization");
   const std::string mode = norm.get<std::string>("mode");
   if (mode != "fixed" && mode != "input_rms") norm.fail("mode", "must be fixed or input_rms, not '" + mode + "'");
