@@ -11,6 +11,7 @@ packages=(
   libpng-dev zlib1g-dev
   python3 python3-numpy python3-torch
   pybind11-dev python3-dev python3-pytest python3-matplotlib
+  clang libclang-rt-14-dev
   chromium
 )
 
