@@ -6,8 +6,8 @@ target_link_libraries(r2s2_core_tests PRIVATE r2s2::core GTest::gtest_main nlohm
 target_compile_definitions(r2s2_core_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 r2s2_warnings(r2s2_core_tests)
 gtest_discover_tests(r2s2_core_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
-foreach(module sim train import scenes pipeline)
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS core)
+foreach(module sim train import scenes pipeline cli)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

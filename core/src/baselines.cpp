@@ -56,6 +56,15 @@ void set_tdm_slots(ReconstructionOptions& options, const RadarConfig& radar) {
   options.tdm_slots = std::max(1, radar.num_tx_in_order());
 }
 
+namespace {
+// ln Gamma(x) for x > 0. lgamma_r, not std::lgamma: glibc's lgamma writes the global signgam, a data race
+// when called from parallel code (the race TSan found in cfar.cpp). Same value, bit for bit.
+double log_gamma(double x) {
+  int sign = 0;
+  return ::lgamma_r(x, &sign);
+}
+}  // namespace
+
 double noise_gate_threshold(int known_count, double false_alarm) {
   if (known_count < 1) throw Error("noise gate: known channel count must be >= 1, got " + std::to_string(known_count));
   if (!(false_alarm > 0.0 && false_alarm < 1.0))
@@ -64,9 +73,9 @@ double noise_gate_threshold(int known_count, double false_alarm) {
   auto log_q = [known_count](double x) {
     if (x <= 0.0) return 0.0;
     double top = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < known_count; ++i) top = std::max(top, i * std::log(x) - std::lgamma(i + 1.0));
+    for (int i = 0; i < known_count; ++i) top = std::max(top, i * std::log(x) - log_gamma(i + 1.0));
     double sum = 0.0;
-    for (int i = 0; i < known_count; ++i) sum += std::exp(i * std::log(x) - std::lgamma(i + 1.0) - top);
+    for (int i = 0; i < known_count; ++i) sum += std::exp(i * std::log(x) - log_gamma(i + 1.0) - top);
     return -x + top + std::log(sum);
   };
   const double target = std::log(false_alarm);

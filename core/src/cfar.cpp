@@ -16,6 +16,13 @@ namespace r2s2 {
 
 namespace {
 
+// ln Gamma(x) for x > 0. lgamma_r, not std::lgamma: glibc's lgamma writes the global signgam, a data race
+// when thresholds are designed in parallel (found by TSan). Same value, bit for bit.
+double log_gamma(double x) {
+  int sign = 0;
+  return ::lgamma_r(x, &sign);
+}
+
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 constexpr int kMaxContinuedFractionTerms = 200000;  // a ~ 4e5 (N L of big windows) needs ~sqrt(a) terms
 constexpr double kContinuedFractionEpsilon = 1e-15;
@@ -66,7 +73,7 @@ GammaTails gamma_tails(int n, double x) {
       sum += term;
       if (term < sum * 1e-17) break;
     }
-    const double log_p = -x + n * std::log(x) - std::lgamma(n + 1.0) + std::log(sum);
+    const double log_p = -x + n * std::log(x) - log_gamma(n + 1.0) + std::log(sum);
     return {log_p, std::log1p(-std::exp(log_p))};
   }
   // Q = e^-x sum_{j<n} x^j / j!, summed downward from the largest term j = n - 1.
@@ -76,7 +83,7 @@ GammaTails gamma_tails(int n, double x) {
     sum += term;
     if (term < sum * 1e-17) break;
   }
-  const double log_q = -x + (n - 1) * std::log(x) - std::lgamma(static_cast<double>(n)) + std::log(sum);
+  const double log_q = -x + (n - 1) * std::log(x) - log_gamma(static_cast<double>(n)) + std::log(sum);
   return {std::log1p(-std::exp(log_q)), log_q};
 }
 
@@ -85,8 +92,8 @@ struct OrderStatisticQuadrature {
   std::vector<double> y, w;
 };
 OrderStatisticQuadrature order_statistic_quadrature(int N, int k, int L) {
-  const double log_norm = std::lgamma(N + 1.0) - std::lgamma(static_cast<double>(k)) - std::lgamma(N - k + 1.0) -
-                          std::lgamma(static_cast<double>(L));
+  const double log_norm = log_gamma(N + 1.0) - log_gamma(static_cast<double>(k)) - log_gamma(N - k + 1.0) -
+                          log_gamma(static_cast<double>(L));
   auto log_density = [&](double y) {
     if (y <= 0.0) return (L == 1 && k == 1) ? std::log(static_cast<double>(N)) : kNegInf;
     const GammaTails t = gamma_tails(L, y);
@@ -94,7 +101,7 @@ OrderStatisticQuadrature order_statistic_quadrature(int N, int k, int L) {
   };
   // Beyond y_top even N times the parent density underflows.
   double y_top = L + 10.0;
-  while ((L - 1) * std::log(y_top) - y_top - std::lgamma(static_cast<double>(L)) + std::log(static_cast<double>(N)) > -800.0)
+  while ((L - 1) * std::log(y_top) - y_top - log_gamma(static_cast<double>(L)) + std::log(static_cast<double>(N)) > -800.0)
     y_top *= 1.5;
   // The parent is log-concave, so f_k is unimodal: golden-section search for its mode.
   const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
@@ -213,7 +220,7 @@ double regularized_incomplete_beta(double a, double b, double x) {
   if (!(x >= 0.0 && x <= 1.0)) throw Error("incomplete beta: x must lie in [0, 1], got " + std::to_string(x));
   if (x == 0.0 || x == 1.0) return x;
   const double log_front = a * std::log(x) + b * std::log1p(-x) -
-                           (std::lgamma(a) + std::lgamma(b) - std::lgamma(a + b));
+                           (log_gamma(a) + log_gamma(b) - log_gamma(a + b));
   if (x < (a + 1.0) / (a + b + 2.0)) return std::exp(log_front) * beta_continued_fraction(a, b, x) / a;
   // Symmetry I_x(a, b) = 1 - I_{1-x}(b, a) keeps the continued fraction in its fast region.
   return 1.0 - std::exp(log_front) * beta_continued_fraction(b, a, 1.0 - x) / b;

@@ -195,7 +195,7 @@ void write_cube_npy(const std::string& path, const Array3<cfloat>& cube) {
   a.dtype = NpyDtype::Complex64;
   a.shape = {cube.dim(0), cube.dim(1), cube.dim(2)};
   a.bytes.resize(cube.size() * sizeof(cfloat));
-  std::memcpy(a.bytes.data(), cube.data(), a.bytes.size());
+  if (!a.bytes.empty()) std::memcpy(a.bytes.data(), cube.data(), a.bytes.size());  // an empty cube has null buffers
   write_npy(path, a);
 }
 
@@ -214,7 +214,7 @@ void write_float_npy(const std::string& path, const std::vector<std::size_t>& sh
   a.dtype = NpyDtype::Float32;
   a.shape = shape;
   a.bytes.resize(a.element_count() * sizeof(float));
-  std::memcpy(a.bytes.data(), data, a.bytes.size());
+  if (!a.bytes.empty()) std::memcpy(a.bytes.data(), data, a.bytes.size());  // memcpy of null is UB even for 0 bytes
   write_npy(path, a);
 }
 

@@ -62,7 +62,8 @@ std::vector<double> chebyshev(int n, double sll_db) {
   for (int k = 0; k < n; ++k) {
     double v = cheb(x0 * std::cos(kPi * k / n));
     // Linear phase of a length-n symmetric window centred at (n-1)/2; T_{n-1} carries the sign for k > n/2.
-    spec[k] = std::polar(v, -kPi * k * (n - 1) / static_cast<double>(n));
+    // v times a unit phasor, not std::polar(v, .): polar requires a magnitude >= 0 and v is signed.
+    spec[k] = v * std::polar(1.0, -kPi * k * (n - 1) / static_cast<double>(n));
   }
   std::vector<double> w(n, 0.0);
   for (int i = 0; i < n; ++i) {

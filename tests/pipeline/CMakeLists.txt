@@ -7,4 +7,4 @@ target_link_libraries(r2s2_pipeline_tests PRIVATE r2s2::pipeline r2s2::scenes r2
 target_compile_definitions(r2s2_pipeline_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 r2s2_warnings(r2s2_pipeline_tests)
 gtest_discover_tests(r2s2_pipeline_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS pipeline)

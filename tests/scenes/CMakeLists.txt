@@ -5,7 +5,7 @@ target_link_libraries(r2s2_scenes_tests PRIVATE r2s2::scenes r2s2::core GTest::g
 target_compile_definitions(r2s2_scenes_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 r2s2_warnings(r2s2_scenes_tests)
 gtest_discover_tests(r2s2_scenes_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS scenes)
 
 # Generates urban and highway scenes (.glb and .gltf) with the r2s2 tool and validates them; skips (77)
 # only when node is absent.

@@ -244,8 +244,10 @@ TEST(ProceduralScene, VehiclesAreShapedNotBoxes) {
   for (std::size_t i = 0; i < mats.size(); ++i) material_class[static_cast<int>(i)] = mats[i]["extras"]["radar_material"];
   int checked = 0;
   for (const auto& n : g.doc["nodes"]) {
+    // contains() first: const operator[] on a missing key is undefined behaviour (ASan: heap-buffer-overflow).
     const json e = node_extras(n);
-    if (e.is_null() || !(e["class"] == "car" || e["class"] == "van" || e["class"] == "truck" || e["class"] == "bus")) continue;
+    const json cls = e.is_object() && e.contains("class") ? e["class"] : json();
+    if (!(cls == "car" || cls == "van" || cls == "truck" || cls == "bus")) continue;
     const auto& mesh = g.doc["meshes"][n["mesh"].get<std::size_t>()];
     std::set<std::string> classes;
     std::size_t triangles = 0;

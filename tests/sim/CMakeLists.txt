@@ -5,4 +5,4 @@ target_include_directories(r2s2_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(r2s2_sim_tests PRIVATE R2S2_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 r2s2_warnings(r2s2_sim_tests)
 gtest_discover_tests(r2s2_sim_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS sim)

@@ -19,4 +19,4 @@ r2s2_warnings(r2s2_train_ddp_worker)
 add_dependencies(r2s2_train_tests r2s2_train_ddp_worker)
 
 gtest_discover_tests(r2s2_train_tests DISCOVERY_TIMEOUT 120
-  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  PROPERTIES ENVIRONMENT "R2S2_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS train)
