@@ -9,6 +9,8 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "test_util.h"
 #include "r2s2/core/array.h"
 #include "r2s2/core/dataset.h"
@@ -77,6 +79,18 @@ TEST(BadInput, NumberBeyondDoubleIsMalformedJson) {
   const std::string msg = error_of([&] { radar_config_from_json(R"({"name": "x", "waveform": {"sample_rate_hz": 5e8147}})", "huge.json"); });
   EXPECT_NE(msg.find("huge.json: malformed JSON"), std::string::npos) << msg;
   EXPECT_NE(msg.find("number overflow"), std::string::npos) << msg;
+}
+
+TEST(BadInput, ListElementsAreCheckedOneByOne) {
+  // Found by fuzz_radar_config under UBSan: a float beyond int in tdm_tx_order was converted with undefined
+  // behaviour; an integer beyond int wrapped.
+  const std::string preset = read_text_file(test::preset("awr1843-usrr"));
+  for (const std::string& bad : {"[0, 1e300, 2]", "[0, 4294967296, 2]", "[0, \"1\", 2]"}) {
+    nlohmann::json doc = nlohmann::json::parse(preset);
+    doc["array"]["tdm_tx_order"] = nlohmann::json::parse(bad);
+    const std::string msg = error_of([&] { radar_config_from_json(doc.dump(), "list.json"); });
+    EXPECT_NE(msg.find("list.json: key 'array.tdm_tx_order[1]'"), std::string::npos) << bad << ": " << msg;
+  }
 }
 
 TEST(BadInput, NpyHeaderChecksTheFileSizeWithoutReadingTheData) {

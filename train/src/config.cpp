@@ -2,6 +2,8 @@
 #include "r2s2/train/config.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 
 #include "r2s2/core/detail/json_strict.h"
 #include "r2s2/core/error.h"
@@ -62,6 +64,8 @@ std::vector<int> int_list(ObjectReader& r, const std::string& key) {
   std::vector<int> out;
   for (const auto& e : v) {
     if (!e.is_number_integer()) r.fail(key, "must contain integers only");
+    if (e.is_number_unsigned() ? e.get<std::uint64_t>() > 1000000u : std::llabs(e.get<long long>()) > 1000000)
+      r.fail(key, "holds " + e.dump() + ", not a channel position");  // not wrapped into some int
     out.push_back(e.get<int>());
   }
   return out;

@@ -13,6 +13,7 @@
 #include <string>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "r2s2/core/error.h"
 
@@ -89,8 +90,18 @@ class ObjectReader {
       if (v.is_number_float() && !std::isfinite(v.get<double>())) fail(key, "must be finite");
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (!v.is_string()) fail(key, "must be a string");
+    } else if constexpr (is_vector<T>::value) {
+      // Element by element: nlohmann converts [1e300] into a std::vector<int> with undefined behaviour
+      // (found by fuzz_radar_config under UBSan).
+      if (!v.is_array()) fail(key, "must be an array");
+      for (std::size_t i = 0; i < v.size(); ++i) check_kind<typename T::value_type>(v[i], key + "[" + std::to_string(i) + "]");
     }
   }
+
+  template <class T>
+  struct is_vector : std::false_type {};
+  template <class E, class A>
+  struct is_vector<std::vector<E, A>> : std::true_type {};
 
   const json& object_;
   std::string source_;
