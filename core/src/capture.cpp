@@ -397,12 +397,14 @@ std::vector<std::string> glob_numeric(const std::string& pattern) {
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   std::vector<std::string> names;
   if (!has_wildcard(name)) {
-    if (fs::is_regular_file(p)) names.push_back(name);
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) names.push_back(name);
   } else {
     std::error_code ec;
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
       const std::string n = it->path().filename().string();
-      if (wildcard_match(name.c_str(), n.c_str()) && fs::is_regular_file(it->path())) names.push_back(n);
+      std::error_code file_ec;  // one unreadable entry does not end the listing
+      if (wildcard_match(name.c_str(), n.c_str()) && fs::is_regular_file(it->path(), file_ec)) names.push_back(n);
     }
   }
   std::sort(names.begin(), names.end(), numeric_less);

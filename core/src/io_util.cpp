@@ -57,6 +57,7 @@ void write_text_atomic(const std::string& path, const std::string& text) {
 void require_regular_file(const std::string& path) {
   std::error_code ec;
   const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory) throw Error(path + ": cannot look it up: " + ec.message());
   if (ec || !std::filesystem::exists(st)) throw Error(path + ": no such file");
   if (std::filesystem::is_directory(st)) throw Error(path + ": is a directory, expected a file");
   if (!std::filesystem::is_regular_file(st)) throw Error(path + ": not a regular file (a device, socket or pipe)");
@@ -89,7 +90,11 @@ void make_directories(const std::string& path) {
   if (ec) throw Error(path + ": cannot create directory: " + ec.message());
 }
 
-bool file_exists(const std::string& path) { return std::filesystem::exists(path); }
+// Never throws: a path the system cannot even look up (too long, a loop) does not exist for r2s2.
+bool file_exists(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
 
 namespace detail {
 

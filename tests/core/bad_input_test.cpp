@@ -81,6 +81,15 @@ TEST(BadInput, NumberBeyondDoubleIsMalformedJson) {
   EXPECT_NE(msg.find("number overflow"), std::string::npos) << msg;
 }
 
+TEST(BadInput, PathTooLongToLookUpIsAnError) {
+  // Found by fuzz_capture_description: a radar path of 5000 characters made std::filesystem::exists throw
+  // filesystem_error (ENAMETOOLONG) instead of r2s2::Error.
+  const std::string long_path = "/tmp/" + std::string(5000, 'x') + ".json";
+  EXPECT_FALSE(file_exists(long_path));
+  const std::string msg = error_of([&] { read_text_file(long_path); });
+  EXPECT_NE(msg.find("cannot look it up"), std::string::npos) << msg.substr(msg.size() > 80 ? msg.size() - 80 : 0);
+}
+
 TEST(BadInput, ListElementsAreCheckedOneByOne) {
   // Found by fuzz_radar_config under UBSan: a float beyond int in tdm_tx_order was converted with undefined
   // behaviour; an integer beyond int wrapped.
