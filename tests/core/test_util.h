@@ -1,13 +1,25 @@
 #pragma once
 // Shared helpers for core tests: analytic cubes written from closed-form FMCW physics (independent of sim/).
 #include <cmath>
+#include <functional>
 #include <random>
 #include <string>
 
 #include "r2s2/core/array.h"
+#include "r2s2/core/error.h"
 #include "r2s2/core/radar_config.h"
 
 namespace r2s2::test {
+
+// The message of the r2s2::Error that f throws, or "" when it throws none.
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 inline std::string source_dir() {
   const char* env = std::getenv("R2S2_SOURCE_DIR");

@@ -43,14 +43,7 @@ SimulationJob job_for(const test::ScratchDir& dir, const std::string& scene) {
   return job;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_of;
 
 TEST(SimBadInput, TinyRaySpacingIsRefusedBeforeAllocating) {
   test::ScratchDir dir("tiny_spacing");

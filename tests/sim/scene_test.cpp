@@ -22,14 +22,7 @@ using test::json;
 constexpr double kPositionTolerance_m = 1e-5;
 constexpr double kVelocityTolerance_mps = 1e-5;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_of;
 
 TEST(Scene, HierarchyAndTransformsPlaceObjects) {
   test::GltfBuilder b;
