@@ -136,7 +136,9 @@ def test_inputs_are_not_copied_or_changed_and_out_is_filled_in_place(radar):
     out = np.full(expected.shape, np.nan, np.complex64)
     returned = processor.process(adc, out=out)
     assert returned is out  # written in place, no new array
-    assert np.array_equal(out, expected)
+    # FFTW picks its SIMD code by buffer alignment, and NumPy's out array need not be 64-byte aligned as
+    # core's arrays are: the last bits may round differently, so compare to a few float32 ulps of the peak.
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-5 * np.abs(expected).max())
     with pytest.raises(ValueError, match=r"out: expected shape \(16, 128, 48\)"):
         processor.process(adc, out=np.zeros((16, 128, 47), np.complex64))
     with pytest.raises(ValueError, match="out: must be writeable"):
