@@ -374,6 +374,15 @@ json simulation_provenance(const SimulationJob& job, const Scene& scene, const F
   return prov;
 }
 
+// An existing part's provenance with its paths made canonical: parts written before paths were stored
+// canonically hold them as given (relative to the directory the run started in, taken to be this one).
+json canonical_paths_of(json prov) {
+  if (prov.contains("scene") && prov["scene"].is_string()) prov["scene"] = canonical_path(prov["scene"].get<std::string>());
+  if (prov.contains("materials") && prov["materials"].is_string() && prov["materials"] != "built-in")
+    prov["materials"] = canonical_path(prov["materials"].get<std::string>());
+  return prov;
+}
+
 // "key: old (existing part) vs new (this run)" for every leaf where two JSON documents differ.
 void json_differences(const json& old_doc, const json& new_doc, const std::string& prefix, std::vector<std::string>& out) {
   if (old_doc.is_object() && new_doc.is_object()) {
@@ -410,7 +419,7 @@ void refuse_index_collisions(const SimulationJob& job, const std::string& part_p
     const std::string f = e.path().string();
     if (!e.is_regular_file() || e.path().extension() != ".json" || fs::equivalent(e.path(), fs::path(part_path))) continue;
     const DatasetManifest other = dataset_manifest_from_json(read_text_file(f), f);
-    json theirs = r2s2::detail::parse_json(other.provenance_json, f);
+    json theirs = canonical_paths_of(r2s2::detail::parse_json(other.provenance_json, f));
     const auto [olo, ohi] = claimed_indices(theirs);
     theirs.erase("shard");
     if (theirs == mine || std::max(lo, olo) >= std::min(hi, ohi)) continue;
@@ -433,7 +442,7 @@ std::string part_manifest_path(const SimulationJob& job, const std::string& grou
     std::vector<std::string> diff;
     json_differences(r2s2::detail::parse_json(radar_config_to_json(old.radar), part_path),
                      r2s2::detail::parse_json(radar_config_to_json(job.radar), "radar"), "radar", diff);
-    json_differences(r2s2::detail::parse_json(old.provenance_json, part_path), prov, "", diff);
+    json_differences(canonical_paths_of(r2s2::detail::parse_json(old.provenance_json, part_path)), prov, "", diff);
     if (!diff.empty()) {
       // The device draw follows from the seed: list the settings a user gave first.
       std::stable_partition(diff.begin(), diff.end(), [](const std::string& d) { return d.rfind("device", 0) != 0; });

@@ -88,6 +88,24 @@ TEST(SimBadInput, RerunWithTheSameSceneSpelledDifferentlyResumes) {
   EXPECT_EQ(again.frames_skipped, 2);
 }
 
+TEST(SimBadInput, PartWrittenWithARelativeScenePathResumes) {
+  test::ScratchDir dir("relative_part");
+  SimulationJob job = job_for(dir, wall_scene(dir, "wall.gltf"));
+  run_simulation(job);
+  // Parts written before paths were stored canonically hold the path as the user gave it.
+  std::vector<std::string> parts;
+  for (const auto& e : fs::directory_iterator(job.out_dir + "/manifests")) parts.push_back(e.path().string());
+  ASSERT_EQ(parts.size(), 1u);
+  const std::string part = parts[0];
+  json doc = json::parse(read_text_file(part));
+  doc["provenance"]["scene"] = fs::relative(job.scene_path, fs::current_path()).string();
+  ASSERT_NE(doc["provenance"]["scene"].get<std::string>().front(), '/');
+  write_text_atomic(part, doc.dump(2));
+  const SimulationSummary again = run_simulation(job);
+  EXPECT_EQ(again.frames_written, 0);
+  EXPECT_EQ(again.frames_skipped, 2);
+}
+
 TEST(SimBadInput, RerunWithOtherSettingsSaysWhichSettingDiffers) {
   test::ScratchDir dir("which_setting");
   SimulationJob job = job_for(dir, wall_scene(dir, "wall.gltf"));
