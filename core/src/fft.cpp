@@ -3,6 +3,7 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <mutex>
@@ -14,7 +15,8 @@ namespace r2s2 {
 
 namespace {
 
-using PlanKey = std::tuple<int, int, int, int, int, int, int, int, bool>;  // kind, layout..., inverse, aligned
+// kind, layout..., in-place, and the byte offsets of in and out from a 64-byte boundary.
+using PlanKey = std::tuple<int, int, int, int, int, int, int, int, int, int>;
 
 struct PlanCache {
   std::mutex mutex;  // FFTW's planner is not thread-safe; execution is.
@@ -29,7 +31,11 @@ PlanCache& cache() {
   return c;
 }
 
-bool aligned64(const void* p) { return (reinterpret_cast<std::uintptr_t>(p) % 64) == 0; }
+// FFTW picks its SIMD codelets for the alignment of the arrays it plans with, and new-array execution needs
+// arrays aligned as those were. Plans are therefore made per (in, out) offset from a 64-byte boundary, on
+// buffers with the same offsets: an array NumPy allocated (16-byte aligned) gets the codelets its alignment
+// allows instead of FFTW_UNALIGNED's scalar-safe ones.
+int offset64(const void* p) { return static_cast<int>(reinterpret_cast<std::uintptr_t>(p) % 64); }
 
 std::size_t span(const FftLayout& l, int n, int stride, int dist) {
   return static_cast<std::size_t>(n - 1) * stride + static_cast<std::size_t>(l.howmany - 1) * dist + 1;
@@ -41,34 +47,34 @@ void check(const FftLayout& l) {
 }
 
 // kind 0 = c2c forward, 1 = c2c inverse, 2 = r2c.
-fftwf_plan get_plan(int kind, const FftLayout& l, bool in_place, bool aligned) {
-  PlanKey key{kind, l.n, l.howmany, l.in_stride, l.in_dist, l.out_stride, l.out_dist, in_place ? 1 : 0, aligned};
+fftwf_plan get_plan(int kind, const FftLayout& l, bool in_place, int in_offset, int out_offset) {
+  PlanKey key{kind, l.n, l.howmany, l.in_stride, l.in_dist, l.out_stride, l.out_dist, in_place ? 1 : 0, in_offset, out_offset};
   PlanCache& c = cache();
   std::lock_guard<std::mutex> lock(c.mutex);
   auto it = c.plans.find(key);
   if (it != c.plans.end()) return it->second;
   // ESTIMATE keeps plans (and so results) identical from run to run; MEASURE would not.
-  unsigned flags = FFTW_ESTIMATE | (aligned ? 0u : FFTW_UNALIGNED);
+  const unsigned flags = FFTW_ESTIMATE;
   const int out_n = kind == 2 ? l.n / 2 + 1 : l.n;
-  std::size_t in_elems = span(l, l.n, l.in_stride, l.in_dist);
-  std::size_t out_elems = span(l, out_n, l.out_stride, l.out_dist);
+  const std::size_t in_bytes = span(l, l.n, l.in_stride, l.in_dist) * (kind == 2 ? sizeof(float) : sizeof(fftwf_complex));
+  const std::size_t out_bytes = span(l, out_n, l.out_stride, l.out_dist) * sizeof(fftwf_complex);
+  // Planning buffers 64-byte aligned plus the arrays' own offsets (an in-place transform has one array).
+  char* in_buf = static_cast<char*>(fftwf_malloc(std::max(in_bytes, in_place ? out_bytes : 0) + 64));
+  char* out_buf = in_place ? nullptr : static_cast<char*>(fftwf_malloc(out_bytes + 64));
+  if (!in_buf || (!in_place && !out_buf)) throw Error("fft: out of memory planning a transform of length " + std::to_string(l.n));
+  char* in = in_buf + (64 - offset64(in_buf)) % 64 + in_offset;
+  char* out = in_place ? in : out_buf + (64 - offset64(out_buf)) % 64 + out_offset;
   fftwf_plan plan = nullptr;
   int n = l.n;
-  if (kind == 2) {
-    float* in = fftwf_alloc_real(in_place ? 2 * out_elems : in_elems);
-    fftwf_complex* out = in_place ? reinterpret_cast<fftwf_complex*>(in) : fftwf_alloc_complex(out_elems);
-    plan = fftwf_plan_many_dft_r2c(1, &n, l.howmany, in, nullptr, l.in_stride, l.in_dist, out, nullptr,
-                                   l.out_stride, l.out_dist, flags);
-    if (!in_place) fftwf_free(out);
-    fftwf_free(in);
-  } else {
-    fftwf_complex* in = fftwf_alloc_complex(std::max(in_elems, out_elems));
-    fftwf_complex* out = in_place ? in : fftwf_alloc_complex(out_elems);
-    plan = fftwf_plan_many_dft(1, &n, l.howmany, in, nullptr, l.in_stride, l.in_dist, out, nullptr, l.out_stride,
-                               l.out_dist, kind == 1 ? FFTW_BACKWARD : FFTW_FORWARD, flags);
-    if (!in_place) fftwf_free(out);
-    fftwf_free(in);
-  }
+  if (kind == 2)
+    plan = fftwf_plan_many_dft_r2c(1, &n, l.howmany, reinterpret_cast<float*>(in), nullptr, l.in_stride, l.in_dist,
+                                   reinterpret_cast<fftwf_complex*>(out), nullptr, l.out_stride, l.out_dist, flags);
+  else
+    plan = fftwf_plan_many_dft(1, &n, l.howmany, reinterpret_cast<fftwf_complex*>(in), nullptr, l.in_stride, l.in_dist,
+                               reinterpret_cast<fftwf_complex*>(out), nullptr, l.out_stride, l.out_dist,
+                               kind == 1 ? FFTW_BACKWARD : FFTW_FORWARD, flags);
+  if (out_buf) fftwf_free(out_buf);
+  fftwf_free(in_buf);
   if (!plan) throw Error("fft: FFTW could not plan a transform of length " + std::to_string(l.n));
   c.plans.emplace(key, plan);
   return plan;
@@ -79,7 +85,7 @@ fftwf_plan get_plan(int kind, const FftLayout& l, bool in_place, bool aligned) {
 void fft_c2c(const cfloat* in, cfloat* out, const FftLayout& l, bool inverse) {
   check(l);
   const bool in_place = static_cast<const void*>(in) == static_cast<const void*>(out);
-  fftwf_plan p = get_plan(inverse ? 1 : 0, l, in_place, aligned64(in) && aligned64(out));
+  fftwf_plan p = get_plan(inverse ? 1 : 0, l, in_place, offset64(in), offset64(out));
   // New-array execution: FFTW reads `in` only (it is not modified for out-of-place c2c with the default flags).
   fftwf_execute_dft(p, reinterpret_cast<fftwf_complex*>(const_cast<cfloat*>(in)), reinterpret_cast<fftwf_complex*>(out));
 }
@@ -87,7 +93,7 @@ void fft_c2c(const cfloat* in, cfloat* out, const FftLayout& l, bool inverse) {
 void fft_r2c(const float* in, cfloat* out, const FftLayout& l) {
   check(l);
   const bool in_place = static_cast<const void*>(in) == static_cast<const void*>(out);
-  fftwf_plan p = get_plan(2, l, in_place, aligned64(in) && aligned64(out));
+  fftwf_plan p = get_plan(2, l, in_place, offset64(in), offset64(out));
   fftwf_execute_dft_r2c(p, const_cast<float*>(in), reinterpret_cast<fftwf_complex*>(out));
 }
 

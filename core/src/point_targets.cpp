@@ -3,6 +3,7 @@
 #include "r2s2/core/point_targets.h"
 
 #include <cmath>
+#include <complex>
 #include <random>
 
 #include "r2s2/core/error.h"
@@ -38,13 +39,29 @@ AdcCube point_target_cube(const RadarConfig& radar, const std::vector<PointScatt
                      uz = -std::cos(t.azimuth_rad) * std::cos(t.elevation_rad);
         const auto& p = va[ch].position_m;
         const double offset = -(p[0] * ux + p[1] * uy + p[2] * uz);
+        // With t_fast = t0 + s / fs the delay is tau0 + beta s, so the beat phase
+        // 2 pi (f0 tau + slope tau t_fast) + phi is exactly quadratic in s: a + b s + c s^2. It is
+        // accumulated by phasor recurrence (two complex products per sample instead of a sine and a
+        // cosine), with the exact phasor recomputed every kResync samples so rounding cannot build up.
+        const double t0 = w.adc_start_time_s, fs = w.sample_rate_hz, f0 = w.start_frequency_hz, k = w.chirp_slope_hz_per_s;
+        const double tau0 = (2.0 * (t.range_m + t.velocity_mps * (t_chirp + t0)) + offset) / kSpeedOfLight;
+        const double beta = 2.0 * t.velocity_mps / (kSpeedOfLight * fs);
+        const double a = 2.0 * kPi * (f0 * tau0 + k * tau0 * t0) + t.phase_rad;
+        const double b = 2.0 * kPi * (f0 * beta + k * tau0 / fs + k * beta * t0);
+        const double c = 2.0 * kPi * k * beta / fs;
+        constexpr int kResync = 32;
+        const std::complex<double> step2 = std::polar(1.0, 2.0 * c);
+        std::complex<double> z, dz;
         for (int s = 0; s < w.samples_per_chirp; ++s) {
-          const double t_fast = w.adc_start_time_s + s / w.sample_rate_hz;
-          const double tau = (2.0 * (t.range_m + t.velocity_mps * (t_chirp + t_fast)) + offset) / kSpeedOfLight;
-          const double phase = 2.0 * kPi * (w.start_frequency_hz * tau + w.chirp_slope_hz_per_s * tau * t_fast) + t.phase_rad;
-          out[s] += real ? cfloat(static_cast<float>(t.amplitude * std::cos(phase)), 0.0f)
-                         : cfloat(static_cast<float>(t.amplitude * std::cos(phase)),
-                                  static_cast<float>(t.amplitude * std::sin(phase)));
+          if (s % kResync == 0) {
+            const double sd = static_cast<double>(s);
+            z = std::polar(t.amplitude, a + b * sd + c * sd * sd);
+            dz = std::polar(1.0, b + c * (2.0 * sd + 1.0));
+          }
+          out[s] += real ? cfloat(static_cast<float>(z.real()), 0.0f)
+                         : cfloat(static_cast<float>(z.real()), static_cast<float>(z.imag()));
+          z *= dz;
+          dz *= step2;
         }
       }
     }
