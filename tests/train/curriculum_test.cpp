@@ -83,6 +83,56 @@ TEST_F(CurriculumTest, ScenesAreSeededAndInsideTheirBounds) {
   EXPECT_NE(draw_analytic_scene(radar_, c, 1).targets[0].range_m, draw_analytic_scene(radar_, c, 2).targets[0].range_m);
 }
 
+TEST_F(CurriculumTest, ClosePairsAndRegionsAreDrawnInsideTheirBounds) {
+  CurriculumConfig c;
+  c.max_azimuth_deg = 40;
+  c.pair_fraction = 1.0;  // every location a close pair
+  c.pair_min_separation_deg = 3;
+  c.pair_max_separation_deg = 20;
+  c.pair_weaker_db_max = 6;
+  c.region_range_bins = 8;
+  c.region_doppler_bins = 4;
+  c.max_clusters = 6;
+  double min_sep = 90, max_sep = 0;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    const AnalyticScene a = draw_analytic_scene(radar_, c, seed);
+    ASSERT_EQ(a.targets.size() % 2, 0u);  // pairs only
+    double r_lo = 1e9, r_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
+    for (std::size_t i = 0; i < a.targets.size(); i += 2) {
+      const PointScatterer &p = a.targets[i], &q = a.targets[i + 1];
+      EXPECT_EQ(p.range_m, q.range_m);
+      EXPECT_EQ(p.velocity_mps, q.velocity_mps);
+      const double sep = std::abs(p.azimuth_rad - q.azimuth_rad) * kRadToDeg;
+      // Separations are drawn in [3, 20] deg; 1e-9 deg covers the rounding of centre +- sep / 2.
+      constexpr double kDegRounding = 1e-9;
+      EXPECT_GE(sep, 3 - kDegRounding);
+      EXPECT_LE(sep, 20 + kDegRounding);
+      min_sep = std::min(min_sep, sep), max_sep = std::max(max_sep, sep);
+      EXPECT_LE(std::abs(p.azimuth_rad), 40 * kDeg + 1e-12);
+      EXPECT_LE(std::abs(q.azimuth_rad), 40 * kDeg + 1e-12);
+      const double below_db = 20 * std::log10(p.amplitude / q.amplitude);
+      EXPECT_GE(below_db, -1e-9);
+      EXPECT_LE(below_db, 6 + 1e-9);
+      r_lo = std::min(r_lo, p.range_m), r_hi = std::max(r_hi, p.range_m);
+      v_lo = std::min(v_lo, p.velocity_mps), v_hi = std::max(v_hi, p.velocity_mps);
+    }
+    EXPECT_EQ(a.targets[0].amplitude, 1.0);  // the first pair's first wave carries the SNR
+    EXPECT_LE(r_hi - r_lo, 8 * radar_.range_resolution_m() + 1e-9);
+    EXPECT_LE(v_hi - v_lo, 4 * radar_.velocity_resolution_mps() + 1e-9);
+  }
+  // 300 frames of 1..6 pairs cover the separation range.
+  EXPECT_LT(min_sep, 4);
+  EXPECT_GT(max_sep, 19);
+  // Without pairs and regions the draws are those of a config without the keys.
+  CurriculumConfig plain;
+  plain.max_azimuth_deg = 40;
+  CurriculumConfig keys_off = plain;
+  keys_off.pair_min_separation_deg = 7;  // inert while pair_fraction is 0
+  for (std::uint64_t seed : {5u, 6u})
+    EXPECT_EQ(draw_analytic_scene(radar_, plain, seed).targets[0].azimuth_rad,
+              draw_analytic_scene(radar_, keys_off, seed).targets[0].azimuth_rad);
+}
+
 TEST_F(CurriculumTest, AWaveLandsInItsRangeDopplerAndAngleBin) {
   FrameSource src(dir_, DataConfig{}, superres(), {});
   AnalyticFrames af;
@@ -184,8 +234,22 @@ TEST_F(CurriculumTest, ConfigIsStrictAndWrittenOnlyWhenOn) {
   const TrainConfig on = train_config_from_json(R"({"epochs": 4, "curriculum": {"epochs": 2, "max_waves": 2}})", "t");
   EXPECT_EQ(on.curriculum.epochs, 2);
   EXPECT_EQ(train_config_to_json(train_config_from_json(train_config_to_json(on), "rt")), train_config_to_json(on));
+  // The pair, region and mix keys are written only when used, so older curriculum configs keep their text.
+  EXPECT_EQ(train_config_to_json(on).find("pair_fraction"), std::string::npos);
+  const TrainConfig pairs = train_config_from_json(
+      R"({"epochs": 4, "curriculum": {"epochs": 2, "pair_fraction": 0.5, "mix_fraction": 0.25, "region_range_bins": 32}})", "t");
+  EXPECT_EQ(train_config_to_json(train_config_from_json(train_config_to_json(pairs), "rt")), train_config_to_json(pairs));
+  EXPECT_NE(train_config_to_json(pairs).find("\"pair_fraction\": 0.5"), std::string::npos);
+  EXPECT_NE(train_config_to_json(pairs).find("\"mix_fraction\": 0.25"), std::string::npos);
+  // mix_fraction alone turns the curriculum on (analytic samples inside dataset epochs).
+  const TrainConfig mix = train_config_from_json(R"({"curriculum": {"mix_fraction": 0.3}})", "t");
+  EXPECT_TRUE(mix.curriculum.on());
+  EXPECT_NE(train_config_to_json(mix).find("curriculum"), std::string::npos);
   for (const char* bad : {R"({"epochs": 2, "curriculum": {"epochs": 3}})", R"({"curriculum": {"epoch": 1}})",
-                          R"({"curriculum": {"snr_db_min": 30, "snr_db_max": 10}})", R"({"curriculum": {"max_waves": 0}})"}) {
+                          R"({"curriculum": {"snr_db_min": 30, "snr_db_max": 10}})", R"({"curriculum": {"max_waves": 0}})",
+                          R"({"curriculum": {"pair_fraction": 1.5}})", R"({"curriculum": {"mix_fraction": -0.1}})",
+                          R"({"curriculum": {"pair_min_separation_deg": 10, "pair_max_separation_deg": 5}})",
+                          R"({"curriculum": {"region_range_bins": -1}})"}) {
     try {
       train_config_from_json(bad, "cfg.json");
       ADD_FAILURE() << "accepted: " << bad;
@@ -198,7 +262,9 @@ TEST_F(CurriculumTest, ConfigIsStrictAndWrittenOnlyWhenOn) {
 
 TEST_F(CurriculumTest, ARunWithACurriculumTrainsAndResumesExactly) {
   TrainConfig c = test::tiny_train_config(3, 3);
-  c.curriculum.epochs = 2;
+  c.curriculum.epochs = 1;
+  c.curriculum.pair_fraction = 0.5;
+  c.curriculum.mix_fraction = 0.5;  // epochs 2-3: about half the samples analytic, seeded
   c.data.prefetch_batches = 2;
   auto opts = [&](const std::string& name) {
     TrainOptions o;
@@ -221,6 +287,11 @@ TEST_F(CurriculumTest, ARunWithACurriculumTrainsAndResumesExactly) {
     EXPECT_TRUE(std::isfinite(full.epochs[e].train_loss));
     EXPECT_EQ(full.epochs[e].train_loss, resumed.epochs[e].train_loss) << e;  // seeded analytic frames
   }
+  // The mixed epochs differ from the same run without mixing (the analytic samples are really served).
+  c.curriculum.mix_fraction = 0;
+  const TrainSummary unmixed = train_model(opts("cur_unmixed"));
+  EXPECT_EQ(unmixed.epochs[0].train_loss, full.epochs[0].train_loss);
+  EXPECT_NE(unmixed.epochs[1].train_loss, full.epochs[1].train_loss);
 }
 
 }  // namespace

@@ -221,6 +221,13 @@ void read_curriculum(ObjectReader r, CurriculumConfig& c) {
   c.weaker_db_max = r.get_or<double>("weaker_db_max", c.weaker_db_max);
   c.max_azimuth_deg = r.get_or<double>("max_azimuth_deg", c.max_azimuth_deg);
   c.device_errors = r.get_or<bool>("device_errors", c.device_errors);
+  c.pair_fraction = r.get_or<double>("pair_fraction", c.pair_fraction);
+  c.pair_min_separation_deg = r.get_or<double>("pair_min_separation_deg", c.pair_min_separation_deg);
+  c.pair_max_separation_deg = r.get_or<double>("pair_max_separation_deg", c.pair_max_separation_deg);
+  c.pair_weaker_db_max = r.get_or<double>("pair_weaker_db_max", c.pair_weaker_db_max);
+  c.mix_fraction = r.get_or<double>("mix_fraction", c.mix_fraction);
+  c.region_range_bins = r.get_or<int>("region_range_bins", c.region_range_bins);
+  c.region_doppler_bins = r.get_or<int>("region_doppler_bins", c.region_doppler_bins);
   if (c.epochs < 0) r.fail("epochs", "must be >= 0 (0 = no curriculum)");
   if (c.max_clusters < 1 || c.max_clusters > 64) r.fail("max_clusters", "must be in 1..64");
   if (c.max_waves < 1 || c.max_waves > 16) r.fail("max_waves", "must be in 1..16");
@@ -228,6 +235,15 @@ void read_curriculum(ObjectReader r, CurriculumConfig& c) {
   if (!(c.snr_db_max >= c.snr_db_min && c.snr_db_max <= 120)) r.fail("snr_db_max", "must be in [snr_db_min, 120] dB");
   if (!(c.weaker_db_max >= 0 && c.weaker_db_max <= 100)) r.fail("weaker_db_max", "must be in [0, 100] dB");
   if (!(c.max_azimuth_deg >= 0 && c.max_azimuth_deg < 90)) r.fail("max_azimuth_deg", "must be in [0, 90) deg (0 = half the FOV)");
+  if (!(c.pair_fraction >= 0 && c.pair_fraction <= 1)) r.fail("pair_fraction", "must be in [0, 1]");
+  if (!(c.pair_min_separation_deg > 0 && c.pair_min_separation_deg < 90))
+    r.fail("pair_min_separation_deg", "must be in (0, 90) deg");
+  if (!(c.pair_max_separation_deg >= c.pair_min_separation_deg && c.pair_max_separation_deg < 90))
+    r.fail("pair_max_separation_deg", "must be in [pair_min_separation_deg, 90) deg");
+  if (!(c.pair_weaker_db_max >= 0 && c.pair_weaker_db_max <= 100)) r.fail("pair_weaker_db_max", "must be in [0, 100] dB");
+  if (!(c.mix_fraction >= 0 && c.mix_fraction <= 1)) r.fail("mix_fraction", "must be in [0, 1]");
+  if (c.region_range_bins < 0) r.fail("region_range_bins", "must be >= 0 (0 = the whole map)");
+  if (c.region_doppler_bins < 0) r.fail("region_doppler_bins", "must be >= 0 (0 = the whole map)");
   r.finish();
 }
 
@@ -321,12 +337,23 @@ std::string train_config_to_json(const TrainConfig& c) {
   if (c.data.normalization == NormalizationMode::Fixed) d["normalization_scale"] = c.data.normalization_scale;
   j["data"] = d;
   // Written only when on, so configs and checkpoints of runs without one stay as they were.
-  if (c.curriculum.epochs > 0)
-    j["curriculum"] = {{"epochs", c.curriculum.epochs}, {"max_clusters", c.curriculum.max_clusters},
-                       {"max_waves", c.curriculum.max_waves}, {"snr_db_min", c.curriculum.snr_db_min},
-                       {"snr_db_max", c.curriculum.snr_db_max}, {"weaker_db_max", c.curriculum.weaker_db_max},
-                       {"max_azimuth_deg", c.curriculum.max_azimuth_deg},
-                       {"device_errors", c.curriculum.device_errors}};
+  if (c.curriculum.on()) {
+    const CurriculumConfig& k = c.curriculum;
+    j["curriculum"] = {{"epochs", k.epochs}, {"max_clusters", k.max_clusters}, {"max_waves", k.max_waves},
+                       {"snr_db_min", k.snr_db_min}, {"snr_db_max", k.snr_db_max},
+                       {"weaker_db_max", k.weaker_db_max}, {"max_azimuth_deg", k.max_azimuth_deg},
+                       {"device_errors", k.device_errors}};
+    // Written only when used, so that configs of curriculum runs made before these keys keep their text.
+    if (k.pair_fraction > 0) {
+      j["curriculum"]["pair_fraction"] = k.pair_fraction;
+      j["curriculum"]["pair_min_separation_deg"] = k.pair_min_separation_deg;
+      j["curriculum"]["pair_max_separation_deg"] = k.pair_max_separation_deg;
+      j["curriculum"]["pair_weaker_db_max"] = k.pair_weaker_db_max;
+    }
+    if (k.mix_fraction > 0) j["curriculum"]["mix_fraction"] = k.mix_fraction;
+    if (k.region_range_bins > 0) j["curriculum"]["region_range_bins"] = k.region_range_bins;
+    if (k.region_doppler_bins > 0) j["curriculum"]["region_doppler_bins"] = k.region_doppler_bins;
+  }
   return j.dump(2) + "\n";
 }
 

@@ -23,10 +23,21 @@ struct Stream {
   }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   int integer(int lo, int hi) { return lo + static_cast<int>(uniform_below(state, static_cast<std::uint64_t>(hi - lo + 1))); }
-  double gaussian() {  // Box-Muller; 1 - u keeps the log finite
+  // Box-Muller; 1 - u keeps the log finite. Each (u, v) pair gives two independent draws, the second kept
+  // for the next call (the noise of a frame is most of the cost of making it).
+  double gaussian() {
+    if (has_spare) {
+      has_spare = false;
+      return spare;
+    }
     const double u = 1.0 - uniform(), v = uniform();
-    return std::sqrt(-2.0 * std::log(u)) * std::cos(kTwoPi * v);
+    const double r = std::sqrt(-2.0 * std::log(u));
+    spare = r * std::sin(kTwoPi * v);
+    has_spare = true;
+    return r * std::cos(kTwoPi * v);
   }
+  double spare = 0;
+  bool has_spare = false;
 };
 
 constexpr std::uint64_t kNoiseStream = 0x6e6f697365ULL;  // "noise"
@@ -39,15 +50,48 @@ constexpr double kMaxRangeFraction = 0.9;
 }  // namespace
 
 AnalyticScene draw_analytic_scene(const RadarConfig& radar, const CurriculumConfig& c, std::uint64_t seed) {
-  Stream s{mix64(seed)};
+  Stream s{mix64(seed), 0, false};
   AnalyticScene scene;
   scene.snr_db = s.uniform(c.snr_db_min, c.snr_db_max);
   const double max_az = (c.max_azimuth_deg > 0 ? c.max_azimuth_deg : 0.5 * radar.antenna.azimuth_fov_deg) * kDeg;
   const double vmax = radar.max_velocity_mps();
+  // The window the locations are drawn in (range m, velocity m/s); draws only when a region is set, so the
+  // draws of configs without one stay as they were.
+  double r_lo = kMinRangeFraction * radar.max_range_m(), r_hi = kMaxRangeFraction * radar.max_range_m();
+  double v_lo = -vmax, v_hi = vmax;
+  if (c.region_range_bins > 0) {
+    const double width = std::min(r_hi - r_lo, c.region_range_bins * radar.range_resolution_m());
+    r_lo = s.uniform(r_lo, r_hi - width);
+    r_hi = r_lo + width;
+  }
+  if (c.region_doppler_bins > 0) {
+    const double width = std::min(v_hi - v_lo, c.region_doppler_bins * radar.velocity_resolution_mps());
+    v_lo = s.uniform(v_lo, v_hi - width);
+    v_hi = v_lo + width;
+  }
   const int clusters = s.integer(1, c.max_clusters);
   for (int k = 0; k < clusters; ++k) {
-    const double range = s.uniform(kMinRangeFraction, kMaxRangeFraction) * radar.max_range_m();
-    const double velocity = s.uniform(-vmax, vmax);
+    const double range = s.uniform(r_lo, r_hi);
+    const double velocity = s.uniform(v_lo, v_hi);
+    // The pair draw consumes the stream only when pairs are on, so the draws of older configs stay as they were.
+    if (c.pair_fraction > 0 && s.uniform() < c.pair_fraction) {
+      const double sep = s.uniform(c.pair_min_separation_deg, c.pair_max_separation_deg) * kDeg;
+      const double centre_max = std::max(0.0, max_az - 0.5 * sep);
+      const double centre = s.uniform(-centre_max, centre_max);
+      const double first_db = k == 0 ? 0.0 : s.uniform(0.0, c.weaker_db_max);
+      const double second_db = first_db + s.uniform(0.0, c.pair_weaker_db_max);
+      const double side = s.uniform() < 0.5 ? -1.0 : 1.0;  // which of the two is the weaker one
+      for (int w = 0; w < 2; ++w) {
+        PointScatterer p;
+        p.range_m = range;
+        p.velocity_mps = velocity;
+        p.azimuth_rad = centre + (w == 0 ? 0.5 : -0.5) * side * sep;
+        p.amplitude = std::pow(10.0, -(w == 0 ? first_db : second_db) / 20.0);
+        p.phase_rad = s.uniform(0.0, kTwoPi);
+        scene.targets.push_back(p);
+      }
+      continue;
+    }
     const int waves = s.integer(1, c.max_waves);
     for (int w = 0; w < waves; ++w) {
       PointScatterer p;
@@ -86,7 +130,7 @@ RangeDopplerCube analytic_ula_range_doppler(const FrameSource& source, const Ana
     for (std::size_t i = 0; i < per_channel; ++i) x[i] = real ? cfloat((g * x[i]).real(), 0.0f) : g * x[i];
   }
 
-  Stream ns{mix64(seed ^ kNoiseStream)};
+  Stream ns{mix64(seed ^ kNoiseStream), 0, false};
   AdcCube noise(echoes.dim(0), echoes.dim(1), echoes.dim(2));
   for (std::size_t i = 0; i < noise.size(); ++i)
     noise.data()[i] = cfloat(static_cast<float>(ns.gaussian()), real ? 0.0f : static_cast<float>(ns.gaussian()));

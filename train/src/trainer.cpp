@@ -148,10 +148,15 @@ constexpr std::uint64_t kCropStream = 0x63726f70ULL;
 // And the analytic-frame seeds of curriculum epochs.
 constexpr std::uint64_t kAnalyticStream = 0x616e616c79ULL;  // "analy"
 
-// Curriculum epochs: every sample becomes an analytic frame, keeping its mask, augmentation and crop seeds.
-void make_analytic(std::vector<std::vector<LoadItem>>& batches) {
+// And the draws that pick the analytic samples of dataset epochs (curriculum.mix_fraction).
+constexpr std::uint64_t kMixStream = 0x6d6978ULL;  // "mix"
+
+// Curriculum epochs: every sample becomes an analytic frame (fraction 1), keeping its mask, augmentation and
+// crop seeds; later epochs: each sample with probability `fraction`.
+void make_analytic(std::vector<std::vector<LoadItem>>& batches, double fraction) {
   for (auto& batch : batches)
     for (auto& item : batch) {
+      if (fraction < 1 && static_cast<double>(mix64(item.mask_seed ^ kMixStream) >> 11) * 0x1.0p-53 >= fraction) continue;
       item.analytic_seed = mix64(item.mask_seed ^ kAnalyticStream) | 1;
       item.frame = -1;
     }
@@ -366,15 +371,22 @@ void print_setup(const TrainConfig& cfg, const Partition& partition, const Check
 // The analytic frames of the curriculum epochs; null without a curriculum.
 std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const std::string& dataset_dir,
                                                   const RadarConfig& radar, bool talk) {
-  if (cfg.curriculum.epochs <= 0) return nullptr;
+  if (!cfg.curriculum.on()) return nullptr;
   auto analytic = std::make_unique<AnalyticFrames>();
   analytic->config = cfg.curriculum;
   if (cfg.curriculum.device_errors) analytic->device = load_device_errors(dataset_dir, radar);
   if (talk)
     std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
               << cfg.curriculum.max_clusters << " cells of 1-" << cfg.curriculum.max_waves << " plane waves, SNR "
-              << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB); device errors: "
-              << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off")) << "\n";
+              << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB";
+  if (talk && cfg.curriculum.pair_fraction > 0)
+    std::cerr << "; close pairs at " << cfg.curriculum.pair_fraction << " of the cells, "
+              << cfg.curriculum.pair_min_separation_deg << "-" << cfg.curriculum.pair_max_separation_deg << " deg apart";
+  if (talk && cfg.curriculum.mix_fraction > 0)
+    std::cerr << "; then " << cfg.curriculum.mix_fraction << " of each dataset epoch's samples analytic";
+  if (talk)
+    std::cerr << "); device errors: " << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off"))
+              << "\n";
   return analytic;
 }
 
@@ -419,7 +431,8 @@ double train_epoch(const EpochLoop& loop, int epoch, CheckpointInfo& info, Progr
   const TrainConfig& cfg = loop.cfg;
   const std::vector<FrameCopy> order = epoch_order(loop.frames.train, cfg.data.crops_per_frame, cfg.seed, epoch);
   auto batches = make_batches(order, cfg.batch_size, loop.run.rank, loop.run.world, cfg.seed, epoch, cfg.data.augment);
-  if (epoch <= cfg.curriculum.epochs) make_analytic(batches);
+  if (epoch <= cfg.curriculum.epochs) make_analytic(batches, 1.0);
+  else if (cfg.curriculum.mix_fraction > 0) make_analytic(batches, cfg.curriculum.mix_fraction);
   std::vector<int> global_sizes;
   for (std::size_t s = 0; s < order.size(); s += static_cast<std::size_t>(cfg.batch_size))
     global_sizes.push_back(static_cast<int>(std::min<std::size_t>(cfg.batch_size, order.size() - s)));

@@ -139,6 +139,21 @@ struct CurriculumConfig {
   double weaker_db_max = 20.0;  // dB, every other wave is uniformly 0..this below the strongest; default 20
   double max_azimuth_deg = 0.0; // deg, azimuths uniform in +- this; 0 = half the antenna's azimuth FOV
   bool device_errors = true;    // apply the dataset's provenance.device errors (none recorded = ideal); default on
+  // Close pairs, the case angular super-resolution is about (two comparable waves a fraction of the input
+  // aperture's beamwidth apart), are rare among uniformly drawn waves; these keys make them common.
+  double pair_fraction = 0.0;              // probability that a location holds one close pair instead of
+                                           //   1..max_waves free waves; default 0 (off)
+  double pair_min_separation_deg = 2.0;    // deg, pair separation uniform in [min, max]; defaults 2 and 40
+  double pair_max_separation_deg = 40.0;
+  double pair_weaker_db_max = 6.0;         // dB, the pair's second wave is uniformly 0..this below its first; default 6
+  // bins; all of a frame's locations lie in one window of this many range (Doppler) bins placed at random,
+  // so that a training crop of about that size holds most of them instead of one; 0 (default) = the whole map.
+  int region_range_bins = 0;
+  int region_doppler_bins = 0;
+  // After the analytic epochs, each dataset-epoch sample is replaced by an analytic one with this
+  // probability, so that the scene epochs do not wash out what the analytic ones taught; default 0.
+  double mix_fraction = 0.0;
+  bool on() const { return epochs > 0 || mix_fraction > 0; }
 };
 
 struct TrainConfig {
