@@ -200,6 +200,27 @@ Array2<float> to_map(const py::handle& obj, const char* name, const char* expect
   return out;
 }
 
+// A cube as to_cube gives it, but without the finiteness scan, for functions whose output is a reduction
+// that any non-finite input element reaches (a power sum, an FFT beamformer): check_output_finite then
+// checks the far smaller output instead. Not for functions that could drop or hide a NaN.
+Array3<cfloat> to_cube_unscanned(const py::handle& obj, const char* name, const char* expected,
+                                 const std::vector<py::ssize_t>& want = {}) {
+  py::array a = checked_array(obj, name, expected);
+  if (!a.dtype().is(py::dtype::of<std::complex<float>>()) || !c_contiguous(a)) return to_cube(obj, name, expected, want);
+  check_shape(a, name, expected, want);
+  return Array3<cfloat>::view(static_cast<cfloat*>(const_cast<void*>(a.data())), static_cast<std::size_t>(a.shape(0)),
+                              static_cast<std::size_t>(a.shape(1)), static_cast<std::size_t>(a.shape(2)));
+}
+
+// The output check that goes with to_cube_unscanned: a non-finite output came from a non-finite input element
+// (named, as to_cube names it) or, with every input finite, from float32 overflow.
+void check_output_finite(const float* out, std::size_t n, const Array3<cfloat>& in, const char* name) {
+  if (all_finite(out, n)) return;
+  const auto* f = reinterpret_cast<const float*>(in.data());
+  if (!all_finite(f, 2 * in.size())) throw_not_finite(name, f, 2 * in.size(), 2);
+  throw py::value_error(std::string(name) + ": its values are so large that the result overflows float32");
+}
+
 // Moves a core array into a NumPy array that owns it (no copy).
 template <class T>
 py::array to_numpy(Array3<T>&& a) {
@@ -396,11 +417,15 @@ void bind_beamforming(py::module_& m) {
   m.def(
       "range_azimuth_map",
       [](const py::handle& rd, const RadarConfig& radar, const std::string& beamformer, int azimuth_bins, int threads) {
-        const RangeDopplerCube cube = to_cube(rd, "rd", "(virtual channel, range, Doppler)", {radar.num_virtual_channels(), -1, -1});
+        const BeamformerKind kind = parse_beamformer(beamformer);
+        const char* axes = "(virtual channel, range, Doppler)";
+        const std::vector<py::ssize_t> shape{radar.num_virtual_channels(), -1, -1};
+        // The FFT beamformer spreads any non-finite element over its whole beam, so its map shows it.
+        const RangeDopplerCube cube = kind == BeamformerKind::Fft ? to_cube_unscanned(rd, "rd", axes, shape)
+                                                                  : to_cube(rd, "rd", axes, shape);
         BeamformOptions o;
         o.azimuth_bins = azimuth_bins;
         o.threads = threads;
-        const BeamformerKind kind = parse_beamformer(beamformer);
         RangeAzimuthMap map;
         {
           py::gil_scoped_release release;
@@ -413,6 +438,7 @@ void bind_beamforming(py::module_& m) {
             map = range_azimuth_map(cube, radar, kind, o);
           }
         }
+        if (kind == BeamformerKind::Fft) check_output_finite(map.data(), map.size(), cube, "rd");
         std::vector<double> az = azimuth_axis_rad(radar, kind, o);
         return py::make_tuple(to_numpy(std::move(map)), az);
       },
@@ -463,8 +489,15 @@ void bind_detection(py::module_& m) {
   m.def(
       "range_doppler_power",
       [](const py::handle& rd, int threads) {
-        const RangeDopplerCube cube = to_cube(rd, "rd", "(channel, range, Doppler)");
-        return to_numpy(range_doppler_power(cube, threads));
+        // A non-finite element makes its cell's power sum non-finite: the output check finds it.
+        const RangeDopplerCube cube = to_cube_unscanned(rd, "rd", "(channel, range, Doppler)");
+        Array2<float> power;
+        {
+          py::gil_scoped_release release;
+          power = range_doppler_power(cube, threads);
+        }
+        check_output_finite(power.data(), power.size(), cube, "rd");
+        return to_numpy(std::move(power));
       },
       py::arg("rd"), py::arg("threads") = 0, "Power summed over channels: (range, Doppler) float32.");
   m.def(
