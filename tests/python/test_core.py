@@ -112,6 +112,20 @@ def test_nan_is_refused(radar):
         r2s2.range_doppler(adc, radar)
 
 
+@pytest.mark.parametrize("value", [np.nan, np.inf, complex(0, -np.inf)])
+def test_non_finite_range_doppler_cells_are_named_by_power_and_fft_map(radar, value):
+    # These two check their outputs rather than scanning the input; every non-finite cell still reaches them.
+    rd = np.ones((16, radar.range_bins, radar.doppler_bins), np.complex64)
+    rd[5, 17, 3] = value
+    flat = (5 * radar.range_bins + 17) * radar.doppler_bins + 3
+    for call in (lambda: r2s2.range_doppler_power(rd), lambda: r2s2.range_azimuth_map(rd, radar, "fft")):
+        with pytest.raises(ValueError, match=f"rd: element {flat} is not finite"):
+            call()
+    # Finite values whose power overflows float32 are refused too, and said to be so.
+    with pytest.raises(ValueError, match="overflows float32"):
+        r2s2.range_doppler_power(np.full((2, 3, 4), 1e30, np.complex64))
+
+
 def test_real_samples_and_complex_cubes_for_a_real_radar(radar):
     adc = r2s2.point_target_cube(radar, [point_target(radar)])
     assert np.all(adc.imag == 0)  # paper-16ch samples real
