@@ -58,9 +58,10 @@ fftwf_plan get_plan(int kind, const FftLayout& l, bool in_place, int in_offset, 
   const int out_n = kind == 2 ? l.n / 2 + 1 : l.n;
   const std::size_t in_bytes = span(l, l.n, l.in_stride, l.in_dist) * (kind == 2 ? sizeof(float) : sizeof(fftwf_complex));
   const std::size_t out_bytes = span(l, out_n, l.out_stride, l.out_dist) * sizeof(fftwf_complex);
-  // Planning buffers 64-byte aligned plus the arrays' own offsets (an in-place transform has one array).
-  char* in_buf = static_cast<char*>(fftwf_malloc(std::max(in_bytes, in_place ? out_bytes : 0) + 64));
-  char* out_buf = in_place ? nullptr : static_cast<char*>(fftwf_malloc(out_bytes + 64));
+  // Planning buffers 64-byte aligned plus the arrays' own offsets (up to 63 + 63 bytes past the
+  // allocation; an in-place transform has one array).
+  char* in_buf = static_cast<char*>(fftwf_malloc(std::max(in_bytes, in_place ? out_bytes : 0) + 128));
+  char* out_buf = in_place ? nullptr : static_cast<char*>(fftwf_malloc(out_bytes + 128));
   if (!in_buf || (!in_place && !out_buf)) throw Error("fft: out of memory planning a transform of length " + std::to_string(l.n));
   char* in = in_buf + (64 - offset64(in_buf)) % 64 + in_offset;
   char* out = in_place ? in : out_buf + (64 - offset64(out_buf)) % 64 + out_offset;
