@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <memory>
 
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/constants.h"
@@ -258,6 +259,79 @@ TEST_F(CurriculumTest, ConfigIsStrictAndWrittenOnlyWhenOn) {
       EXPECT_NE(std::string(e.what()).find("cfg.json"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST_F(CurriculumTest, CropSizedFramesAreOneCropOfTheSameArray) {
+  const RadarConfig small = crop_sized_radar(radar_, 16, 8);
+  EXPECT_EQ(small.range_bins(), 16);
+  EXPECT_EQ(small.waveform.chirp_loops_per_frame, 8);
+  // Only the number of samples and loops changes: array, timing and so every angle and phase are the dataset's.
+  EXPECT_EQ(small.num_virtual_channels(), radar_.num_virtual_channels());
+  EXPECT_EQ(small.loop_period_s(), radar_.loop_period_s());
+  EXPECT_EQ(small.max_range_m(), radar_.max_range_m());
+  EXPECT_EQ(small.azimuth_ula().spacing_m, radar_.azimuth_ula().spacing_m);
+
+  DataConfig data;
+  data.crop_range_bins = 16;
+  data.crop_doppler_bins = 8;
+  FrameSource src(dir_, data, superres(), {});
+  AnalyticFrames af;
+  af.config = single_wave(40);
+  af.config.crop_sized_frames = true;
+  af.radar = std::make_shared<const RadarConfig>(small);
+  af.processor = std::make_shared<const RangeDopplerProcessor>(small, range_doppler_options(data));
+  const UniformLine ula = small.azimuth_ula();
+  for (std::uint64_t seed : {4u, 9u}) {
+    const PointScatterer t = draw_analytic_scene(small, af.config, seed).targets.at(0);
+    const RangeDopplerCube rd = analytic_ula_range_doppler(src, af, seed);
+    ASSERT_EQ(rd.dim(1), 16u);
+    ASSERT_EQ(rd.dim(2), 8u);
+    const auto [r, d] = peak_cell(rd);
+    constexpr double kBinTol = 1.0;  // off-bin targets split their power between two bins
+    EXPECT_NEAR(static_cast<double>(r), t.range_m / small.range_resolution_m(), kBinTol) << seed;
+    std::vector<cfloat> cell(small.num_virtual_channels(), cfloat(0, 0));
+    for (std::size_t c = 0; c < ula.channels.size(); ++c) cell[ula.channels[c]] = rd(c, r, d);
+    const std::vector<double> az = estimate_azimuths(cell, small, BeamformerKind::Fft, BeamformOptions{});
+    ASSERT_FALSE(az.empty());
+    constexpr double kAngleTolDeg = 1.0;  // 40 dB on 16 lambda/2 elements, as in the full-size frame
+    EXPECT_NEAR(az[0] * kRadToDeg, t.azimuth_rad * kRadToDeg, kAngleTolDeg) << seed;
+  }
+  // They need crops to be sized by.
+  const std::string msg = [] {
+    try {
+      train_config_from_json(R"({"curriculum": {"epochs": 1, "crop_sized_frames": true}})", "cfg.json");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(msg.find("crop_sized_frames"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cfg.json"), std::string::npos) << msg;
+}
+
+TEST_F(CurriculumTest, RestartLrStartsTheDatasetEpochsAtLrStart) {
+  TrainConfig c = test::tiny_train_config(4, 4);
+  c.curriculum.epochs = 2;
+  c.curriculum.restart_lr = true;
+  c.batch_size = 2;  // two steps per epoch on the 4 training frames
+  c.data.crop_range_bins = 16;
+  c.data.crop_doppler_bins = 8;
+  c.curriculum.crop_sized_frames = true;
+  TrainOptions o;
+  o.dataset_dir = dir_;
+  o.out_dir = test::temp_dir("restart_lr");
+  o.config = c;
+  o.quiet = true;
+  const TrainSummary s = train_model(o);
+  const std::size_t steps = s.step_losses.size(), per_epoch = steps / 4;
+  ASSERT_EQ(steps % 4, 0u);
+  ASSERT_GE(per_epoch, 2u);
+  const auto lr = [&](std::size_t i) { return s.step_losses[i].back(); };
+  EXPECT_DOUBLE_EQ(lr(0), c.optimizer.lr_start);
+  EXPECT_DOUBLE_EQ(lr(2 * per_epoch - 1), c.optimizer.lr_end);  // the analytic schedule ends at lr_end...
+  EXPECT_DOUBLE_EQ(lr(2 * per_epoch), c.optimizer.lr_start);    // ...and the dataset epochs start afresh
+  EXPECT_DOUBLE_EQ(lr(steps - 1), c.optimizer.lr_end);
+  for (const auto& e : s.epochs) EXPECT_TRUE(std::isfinite(e.train_loss));
 }
 
 TEST_F(CurriculumTest, ARunWithACurriculumTrainsAndResumesExactly) {

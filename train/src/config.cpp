@@ -226,6 +226,8 @@ void read_curriculum(ObjectReader r, CurriculumConfig& c) {
   c.pair_max_separation_deg = r.get_or<double>("pair_max_separation_deg", c.pair_max_separation_deg);
   c.pair_weaker_db_max = r.get_or<double>("pair_weaker_db_max", c.pair_weaker_db_max);
   c.mix_fraction = r.get_or<double>("mix_fraction", c.mix_fraction);
+  c.crop_sized_frames = r.get_or<bool>("crop_sized_frames", c.crop_sized_frames);
+  c.restart_lr = r.get_or<bool>("restart_lr", c.restart_lr);
   c.region_range_bins = r.get_or<int>("region_range_bins", c.region_range_bins);
   c.region_doppler_bins = r.get_or<int>("region_doppler_bins", c.region_doppler_bins);
   if (c.epochs < 0) r.fail("epochs", "must be >= 0 (0 = no curriculum)");
@@ -278,6 +280,8 @@ TrainConfig train_config_from_json(const std::string& text, const std::string& s
   if (top.has("optimizer")) read_optimizer(top.child("optimizer"), c.optimizer);
   if (top.has("data")) read_data(top.child("data"), c.data);
   if (top.has("curriculum")) read_curriculum(top.child("curriculum"), c.curriculum);
+  if (c.curriculum.crop_sized_frames && (c.data.crop_range_bins <= 0 || c.data.crop_doppler_bins <= 0))
+    top.fail("curriculum.crop_sized_frames", "needs crops (data.crop_range_bins and data.crop_doppler_bins > 0)");
   if (c.curriculum.epochs > c.epochs)
     top.fail("curriculum.epochs", "must not exceed epochs (" + std::to_string(c.epochs) + ")");
   top.finish();
@@ -351,6 +355,8 @@ std::string train_config_to_json(const TrainConfig& c) {
       j["curriculum"]["pair_weaker_db_max"] = k.pair_weaker_db_max;
     }
     if (k.mix_fraction > 0) j["curriculum"]["mix_fraction"] = k.mix_fraction;
+    if (k.crop_sized_frames) j["curriculum"]["crop_sized_frames"] = true;
+    if (k.restart_lr) j["curriculum"]["restart_lr"] = true;
     if (k.region_range_bins > 0) j["curriculum"]["region_range_bins"] = k.region_range_bins;
     if (k.region_doppler_bins > 0) j["curriculum"]["region_doppler_bins"] = k.region_doppler_bins;
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 
+#include "r2s2/core/beamform.h"
 #include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
 #include "r2s2/train/data.h"
@@ -107,9 +108,21 @@ AnalyticScene draw_analytic_scene(const RadarConfig& radar, const CurriculumConf
   return scene;
 }
 
+RadarConfig crop_sized_radar(const RadarConfig& radar, int range_bins, int doppler_bins) {
+  RadarConfig r = radar;
+  r.name = radar.name + "-crop";
+  r.waveform.samples_per_chirp = radar.waveform.sampling == Sampling::Real ? 2 * range_bins : range_bins;
+  r.waveform.chirp_loops_per_frame = doppler_bins;
+  r.validate();
+  return r;
+}
+
 RangeDopplerCube analytic_ula_range_doppler(const FrameSource& source, const AnalyticFrames& analytic,
                                             std::uint64_t seed) {
-  const RadarConfig& radar = source.manifest().radar;
+  const RadarConfig& radar = analytic.radar ? *analytic.radar : source.manifest().radar;
+  const auto ula_range_doppler = [&](const AdcCube& adc) {
+    return analytic.processor ? extract_ula(analytic.processor->process(adc), radar) : source.ula_range_doppler(adc);
+  };
   const AnalyticScene scene = draw_analytic_scene(radar, analytic.config, seed);
   PointTargetCubeOptions po;
   po.threads = 1;  // the loader parallelises over samples
@@ -135,8 +148,8 @@ RangeDopplerCube analytic_ula_range_doppler(const FrameSource& source, const Ana
   for (std::size_t i = 0; i < noise.size(); ++i)
     noise.data()[i] = cfloat(static_cast<float>(ns.gaussian()), real ? 0.0f : static_cast<float>(ns.gaussian()));
 
-  RangeDopplerCube rd = source.ula_range_doppler(echoes);
-  const RangeDopplerCube rd_noise = source.ula_range_doppler(noise);
+  RangeDopplerCube rd = ula_range_doppler(echoes);
+  const RangeDopplerCube rd_noise = ula_range_doppler(noise);
   const std::size_t ula = rd.dim(0), cells = rd.dim(1) * rd.dim(2);
   double peak = 0, noise_power = 0;
   for (std::size_t i = 0; i < cells; ++i) {

@@ -370,10 +370,17 @@ void print_setup(const TrainConfig& cfg, const Partition& partition, const Check
 
 // The analytic frames of the curriculum epochs; null without a curriculum.
 std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const std::string& dataset_dir,
-                                                  const RadarConfig& radar, bool talk) {
+                                                  const RadarConfig& radar, const FrameSource& source, bool talk) {
   if (!cfg.curriculum.on()) return nullptr;
   auto analytic = std::make_unique<AnalyticFrames>();
   analytic->config = cfg.curriculum;
+  if (cfg.curriculum.crop_sized_frames) {
+    // The batch's crop size (an axis longer than the map is the whole axis, as for the dataset's crops).
+    const int range_bins = std::min(cfg.data.crop_range_bins, source.range_bins());
+    const int doppler_bins = std::min(cfg.data.crop_doppler_bins, source.doppler_bins());
+    analytic->radar = std::make_shared<const RadarConfig>(crop_sized_radar(radar, range_bins, doppler_bins));
+    analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, range_doppler_options(cfg.data));
+  }
   if (cfg.curriculum.device_errors) analytic->device = load_device_errors(dataset_dir, radar);
   if (talk)
     std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
@@ -382,6 +389,9 @@ std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const 
   if (talk && cfg.curriculum.pair_fraction > 0)
     std::cerr << "; close pairs at " << cfg.curriculum.pair_fraction << " of the cells, "
               << cfg.curriculum.pair_min_separation_deg << "-" << cfg.curriculum.pair_max_separation_deg << " deg apart";
+  if (talk && analytic->radar)
+    std::cerr << "; crop-sized frames of " << analytic->radar->range_bins() << " x "
+              << analytic->radar->waveform.chirp_loops_per_frame << " bins";
   if (talk && cfg.curriculum.mix_fraction > 0)
     std::cerr << "; then " << cfg.curriculum.mix_fraction << " of each dataset epoch's samples analytic";
   if (talk)
@@ -425,6 +435,19 @@ LossSums train_step(const EpochLoop& loop, Batch& b, int global_size, double lr)
   return sums;
 }
 
+// The cosine schedule over the run; with curriculum.restart_lr one over the analytic epochs and a fresh one
+// over the dataset epochs after them, so the scene epochs start at lr_start as a fine-tuning run would.
+double scheduled_lr(const EpochLoop& loop, std::int64_t step) {
+  const CurriculumConfig& cur = loop.cfg.curriculum;
+  std::int64_t total = loop.total_steps;
+  if (cur.restart_lr && cur.epochs > 0 && cur.epochs < loop.cfg.epochs) {
+    const std::int64_t analytic = static_cast<std::int64_t>(loop.steps_per_epoch) * cur.epochs;
+    if (step < analytic) total = analytic;
+    else step -= analytic, total -= analytic;
+  }
+  return cosine_lr(loop.cfg.optimizer, step, total);
+}
+
 // Trains one epoch, appending each step's losses and learning rate to info.step_losses. Returns the mean
 // training loss over the steps; lr receives the last step's learning rate.
 double train_epoch(const EpochLoop& loop, int epoch, CheckpointInfo& info, ProgressBar& bar, double& lr) {
@@ -444,7 +467,7 @@ double train_epoch(const EpochLoop& loop, int epoch, CheckpointInfo& info, Progr
   for (int step = 0; step < loop.steps_per_epoch; ++step) {
     const auto step_start = Clock::now();
     if (!loader.next(b)) throw Error("train: loader ended early (internal error)");
-    lr = cosine_lr(cfg.optimizer, info.global_step, loop.total_steps);
+    lr = scheduled_lr(loop, info.global_step);
     LossSums sums = train_step(loop, b, global_sizes[step], lr);
     ++info.global_step;
     sums.allreduce(loop.run.group.get());
@@ -593,7 +616,7 @@ TrainSummary train_model(const TrainOptions& opt) {
   info.parameters = count_parameters(*net);
   if (run.lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
   if (run.talk) print_setup(cfg, partition, info, frames, source, steps_per_epoch, threads, run.world);
-  const std::unique_ptr<AnalyticFrames> analytic = curriculum_frames(cfg, opt.dataset_dir, manifest.radar, run.talk);
+  const std::unique_ptr<AnalyticFrames> analytic = curriculum_frames(cfg, opt.dataset_dir, manifest.radar, source, run.talk);
 
   EpochLoop loop{cfg, run, source, frames, analytic.get(), net, adam, {}, index_tensor(partition.model_inputs),
                  mask_tensor(partition.in_array), loss_weights(cfg.loss), steps_per_epoch,

@@ -150,6 +150,13 @@ struct CurriculumConfig {
   // so that a training crop of about that size holds most of them instead of one; 0 (default) = the whole map.
   int region_range_bins = 0;
   int region_doppler_bins = 0;
+  // true: analytic frames are made on a shortened waveform (the same array, sample rate, slope, timing and
+  // windows, with only as many samples and chirp loops as the training crop has range and Doppler bins), so a
+  // frame is one crop and costs a tenth or less to make; needs crops. Default false (the dataset's waveform).
+  bool crop_sized_frames = false;
+  // true: the learning-rate schedule runs once over the analytic epochs and again, from lr_start, over the
+  // dataset epochs after them; false (default): one schedule over the whole run.
+  bool restart_lr = false;
   // After the analytic epochs, each dataset-epoch sample is replaced by an analytic one with this
   // probability, so that the scene epochs do not wash out what the analytic ones taught; default 0.
   double mix_fraction = 0.0;
