@@ -8,7 +8,7 @@
 # Each model is the run's best checkpoint without its optimizer state (r2s2 export-model).
 #
 # Usage: bash bench/models/train.sh [BUILD_DIR]        (default build)
-# Environment: RECIPE (default local: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
+# Environment: RECIPE (default local-curriculum: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
 #   FINETUNE_EPOCHS (default 10), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
 #   names, space separated; default all five). Reruns skip finished runs. Needs the datasets of
 #   bench/paper/run.sh (small) and bench/transfer/run.sh; it makes them with those scripts' own commands when
@@ -18,7 +18,7 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD_DIR=${1:-build}
 R2S2="$BUILD_DIR/tools/r2s2"
 [ -x "$R2S2" ] || { echo "no $R2S2: build first (bash scripts/build.sh)" >&2; exit 1; }
-RECIPE=${RECIPE:-local}
+RECIPE=${RECIPE:-local-curriculum}
 CONFIG="$ROOT/configs/train/$RECIPE.json"
 THREADS=${THREADS:-2}
 FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-10}
@@ -41,13 +41,16 @@ if [ "$needs_real" = 1 ] && [ ! -f "$TRANSFER/sim/manifest.json" ]; then
   exit 1
 fi
 
-# config NAME TASK [EPOCHS]: the recipe with the task (and epochs) set, in WORK/NAME.json.
+# config NAME TASK [EPOCHS] [FINETUNE]: the recipe with the task (and epochs) set, in WORK/NAME.json. A
+# fine-tuning run (FINETUNE=1) drops the recipe's analytic curriculum: it starts from a pretrained model.
 config() {
-  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" <<'PY'
+  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" "${4:-0}" <<'PY'
 import json, sys
-src, dst, task, epochs = sys.argv[1:]
+src, dst, task, epochs, finetune = sys.argv[1:]
 c = json.load(open(src))
 c["task"]["name"] = task
+if finetune == "1":
+    c.pop("curriculum", None)
 if epochs:
     c["epochs"] = int(epochs)
 json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
@@ -59,7 +62,7 @@ train() {
   local name=$1 data=$2 task=$3 init=${4:-} epochs=${5:-${EPOCHS:-}}
   [ -f "$WORK/runs/$name/done" ] && return 0
   rm -rf "$WORK/runs/$name"
-  config "$name" "$task" "$epochs"
+  config "$name" "$task" "$epochs" "$([ -n "$init" ] && echo 1 || echo 0)"
   local extra=()
   [ -n "$init" ] && extra=(--init "$init")
   run "$R2S2" train --data "$data" --task "$task" --config "$WORK/$name.json" --out "$WORK/runs/$name" \

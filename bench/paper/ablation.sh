@@ -7,7 +7,8 @@
 #
 # Usage: bash bench/paper/ablation.sh [BUILD_DIR] [OUT_DIR]
 #   BUILD_DIR  holds tools/r2s2 (default build); OUT_DIR default BUILD_DIR/bench-ablation
-# Environment: RECIPE (default local: configs/train/RECIPE.json), TASK (default superres), THREADS (default 2),
+# Environment: RECIPE (default local: configs/train/RECIPE.json; its curriculum_pairs row is then exactly
+#   configs/train/local-curriculum.json), TASK (default superres), THREADS (default 2),
 #   DOCS (default 1). Finished variants are reused on a rerun; the dataset is bench/paper's (made here with
 #   its command when absent).
 set -euo pipefail
@@ -34,7 +35,8 @@ uniform_crops|crops placed uniformly (crop_signal_fraction 0)|c["data"]["crop_si
 whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"] = c["data"]["crop_doppler_bins"] = 0; c["data"]["crops_per_frame"] = 1
 no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0
 curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
-curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}'
+curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}
+curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 120 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = r["curriculum"]'
 
 while IFS='|' read -r name what edit; do
   run="$OUT/$name"
@@ -42,7 +44,7 @@ while IFS='|' read -r name what edit; do
     rm -rf "$run"
     mkdir -p "$run"
     python3 - "$ROOT/configs/train/$RECIPE.json" "$run/config.json" "$TASK" "$edit" <<'PY'
-import json, sys
+import json, os, sys
 src, dst, task, edit = sys.argv[1:]
 c = json.load(open(src))
 c["task"]["name"] = task

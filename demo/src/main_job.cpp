@@ -147,13 +147,18 @@ train::TrainSummary training_stage(Job& job) {
   to.config = train::load_train_config(job.o.recipe_path);
   to.config.task.kind = train::TaskKind::SuperResolution;
   to.config.task.input_count = 4;
+  // The recipe's dataset epochs only: its analytic curriculum (minutes of pretraining) is what the shipped
+  // model adds, and the comparison with this run shows what it is worth.
+  const bool had_curriculum = to.config.curriculum.on();
+  to.config.curriculum = train::CurriculumConfig{};
   to.epochs = job.scale.epochs;
   to.threads = job.threads;
   to.progress = false;
   const train::TrainSummary ts = job.timed("training", [&] { return train::train_model(to); });
   job.report.heading("Training (R2-S2, central 4 of 16 channels predict the outer 12)");
   job.report.paragraph("A short run from scratch with the shipped models' recipe (" +
-                       std::filesystem::path(job.o.recipe_path).filename().string() + "): " +
+                       std::filesystem::path(job.o.recipe_path).filename().string() +
+                       (had_curriculum ? ", without its analytic curriculum" : "") + "): " +
                        std::to_string(ts.parameters) + " parameters, " + std::to_string(ts.epochs_completed) +
                        " epochs, best epoch " + std::to_string(ts.best_epoch) + " on the validation split.");
   job.report.images({"run/loss_curve.png"}, {"loss curve"});
