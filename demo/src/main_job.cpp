@@ -197,8 +197,9 @@ void metrics_report(Job& job, const train::EvalSummary& es, const train::EvalSum
     const bool identical = a1.bf_l1 == b1.bf_l1 && a1.rd_l1 == b1.rd_l1 && a1.bf_psnr_db == b1.bf_psnr_db;
     same = identical ? " The short run used the shipped model's recipe, data and seed, and its figures equal the "
                        "shipped model's to the last digit: the main job retrains it exactly."
-                     : " The short run used the shipped model's recipe; its figures differ from the shipped "
-                       "model's (another recipe, radar, scale or seed).";
+                     : " The short run's figures differ from the shipped model's: the shipped model's card "
+                       "(models/NAME.json) gives its recipe, which can add the analytic curriculum this short run "
+                       "leaves out, or another radar, scale or seed.";
   }
   job.report.table({"method", "RD L1", "RD L1 cell", "signal RD L1", "RD PSNR (dB)", "BF L1", "signal BF L1",
                     "BF PSNR (dB)"},
