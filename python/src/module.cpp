@@ -143,9 +143,13 @@ Array3<cfloat> to_cube(const py::handle& obj, const char* name, const char* expe
   if (real_input) {
     const FloatArray c = FloatArray::ensure(a);  // C order (a copy only when the input is strided)
     if (!all_finite(c.data(), c.size())) throw_not_finite(name, c.data(), static_cast<std::size_t>(c.size()), 1);
-    Array3<cfloat> out(n0, n1, n2);
-    for (std::size_t i = 0; i < out.size(); ++i) out.data()[i] = cfloat(c.data()[i], 0.0f);
-    return out;
+    // Widened into a per-thread buffer kept from call to call: a fresh multi-megabyte allocation per frame
+    // cost its page faults every time. The result is a view of it, valid until this thread's next call,
+    // which is enough for the ADC cubes that take this path (each is used within the one call).
+    thread_local Array3<cfloat> widened;
+    if (widened.dim(0) != n0 || widened.dim(1) != n1 || widened.dim(2) != n2) widened = Array3<cfloat>(n0, n1, n2);
+    for (std::size_t i = 0; i < widened.size(); ++i) widened.data()[i] = cfloat(c.data()[i], 0.0f);
+    return Array3<cfloat>::view(widened.data(), n0, n1, n2);
   }
   const std::size_t n = n0 * n1 * n2;
   auto check = [&](const float* f) {
