@@ -20,7 +20,7 @@ struct Stream {
   std::uint64_t state;
   double uniform() {  // [0, 1)
     state += 0x9E3779B97F4A7C15ULL;
-    return static_cast<double>(mix64(state) >> 11) * 0x1.0p-53;
+    return unit_interval(mix64(state));
   }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   int integer(int lo, int hi) { return lo + static_cast<int>(uniform_below(state, static_cast<std::uint64_t>(hi - lo + 1))); }
@@ -70,6 +70,16 @@ AnalyticScene draw_analytic_scene(const RadarConfig& radar, const CurriculumConf
     v_lo = s.uniform(v_lo, v_hi - width);
     v_hi = v_lo + width;
   }
+  // One wave at a location; its carrier phase is drawn last, after the caller's azimuth and level draws.
+  const auto add_wave = [&](double range, double velocity, double azimuth_rad, double below_db) {
+    PointScatterer p;
+    p.range_m = range;
+    p.velocity_mps = velocity;
+    p.azimuth_rad = azimuth_rad;
+    p.amplitude = std::pow(10.0, -below_db / 20.0);
+    p.phase_rad = s.uniform(0.0, kTwoPi);
+    scene.targets.push_back(p);
+  };
   const int clusters = s.integer(1, c.max_clusters);
   for (int k = 0; k < clusters; ++k) {
     const double range = s.uniform(r_lo, r_hi);
@@ -82,27 +92,14 @@ AnalyticScene draw_analytic_scene(const RadarConfig& radar, const CurriculumConf
       const double first_db = k == 0 ? 0.0 : s.uniform(0.0, c.weaker_db_max);
       const double second_db = first_db + s.uniform(0.0, c.pair_weaker_db_max);
       const double side = s.uniform() < 0.5 ? -1.0 : 1.0;  // which of the two is the weaker one
-      for (int w = 0; w < 2; ++w) {
-        PointScatterer p;
-        p.range_m = range;
-        p.velocity_mps = velocity;
-        p.azimuth_rad = centre + (w == 0 ? 0.5 : -0.5) * side * sep;
-        p.amplitude = std::pow(10.0, -(w == 0 ? first_db : second_db) / 20.0);
-        p.phase_rad = s.uniform(0.0, kTwoPi);
-        scene.targets.push_back(p);
-      }
+      add_wave(range, velocity, centre + 0.5 * side * sep, first_db);
+      add_wave(range, velocity, centre - 0.5 * side * sep, second_db);
       continue;
     }
     const int waves = s.integer(1, c.max_waves);
     for (int w = 0; w < waves; ++w) {
-      PointScatterer p;
-      p.range_m = range;
-      p.velocity_mps = velocity;
-      p.azimuth_rad = s.uniform(-max_az, max_az);
-      const double below_db = (k == 0 && w == 0) ? 0.0 : s.uniform(0.0, c.weaker_db_max);
-      p.amplitude = std::pow(10.0, -below_db / 20.0);
-      p.phase_rad = s.uniform(0.0, kTwoPi);
-      scene.targets.push_back(p);
+      const double azimuth = s.uniform(-max_az, max_az);
+      add_wave(range, velocity, azimuth, (k == 0 && w == 0) ? 0.0 : s.uniform(0.0, c.weaker_db_max));
     }
   }
   return scene;

@@ -17,6 +17,8 @@ std::uint64_t mix64(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
+double unit_interval(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+
 std::uint64_t uniform_below(std::uint64_t& state, std::uint64_t bound) {
   const std::uint64_t limit = ~0ULL - (~0ULL % bound);
   std::uint64_t r;

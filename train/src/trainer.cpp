@@ -156,7 +156,7 @@ constexpr std::uint64_t kMixStream = 0x6d6978ULL;  // "mix"
 void make_analytic(std::vector<std::vector<LoadItem>>& batches, double fraction) {
   for (auto& batch : batches)
     for (auto& item : batch) {
-      if (fraction < 1 && static_cast<double>(mix64(item.mask_seed ^ kMixStream) >> 11) * 0x1.0p-53 >= fraction) continue;
+      if (fraction < 1 && unit_interval(mix64(item.mask_seed ^ kMixStream)) >= fraction) continue;
       item.analytic_seed = mix64(item.mask_seed ^ kAnalyticStream) | 1;
       item.frame = -1;
     }
@@ -382,21 +382,18 @@ std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const 
     analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, range_doppler_options(cfg.data));
   }
   if (cfg.curriculum.device_errors) analytic->device = load_device_errors(dataset_dir, radar);
-  if (talk)
-    std::cerr << "  curriculum: epochs 1-" << cfg.curriculum.epochs << " on analytic frames (1-"
-              << cfg.curriculum.max_clusters << " cells of 1-" << cfg.curriculum.max_waves << " plane waves, SNR "
-              << cfg.curriculum.snr_db_min << "-" << cfg.curriculum.snr_db_max << " dB";
-  if (talk && cfg.curriculum.pair_fraction > 0)
-    std::cerr << "; close pairs at " << cfg.curriculum.pair_fraction << " of the cells, "
-              << cfg.curriculum.pair_min_separation_deg << "-" << cfg.curriculum.pair_max_separation_deg << " deg apart";
-  if (talk && analytic->radar)
+  if (!talk) return analytic;
+  const CurriculumConfig& c = cfg.curriculum;
+  std::cerr << "  curriculum: epochs 1-" << c.epochs << " on analytic frames (1-" << c.max_clusters << " cells of 1-"
+            << c.max_waves << " plane waves, SNR " << c.snr_db_min << "-" << c.snr_db_max << " dB";
+  if (c.pair_fraction > 0)
+    std::cerr << "; close pairs at " << c.pair_fraction << " of the cells, " << c.pair_min_separation_deg << "-"
+              << c.pair_max_separation_deg << " deg apart";
+  if (analytic->radar)
     std::cerr << "; crop-sized frames of " << analytic->radar->range_bins() << " x "
               << analytic->radar->waveform.chirp_loops_per_frame << " bins";
-  if (talk && cfg.curriculum.mix_fraction > 0)
-    std::cerr << "; then " << cfg.curriculum.mix_fraction << " of each dataset epoch's samples analytic";
-  if (talk)
-    std::cerr << "); device errors: " << (cfg.curriculum.device_errors ? analytic->device.source : std::string("off"))
-              << "\n";
+  if (c.mix_fraction > 0) std::cerr << "; then " << c.mix_fraction << " of each dataset epoch's samples analytic";
+  std::cerr << "); device errors: " << (c.device_errors ? analytic->device.source : std::string("off")) << "\n";
   return analytic;
 }
 

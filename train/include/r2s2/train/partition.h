@@ -34,6 +34,8 @@ std::uint64_t mask_seed(std::uint64_t run_seed, int epoch, int frame_index);
 
 // splitmix64: the project's portable mixing function for seeds (std distributions are not portable).
 std::uint64_t mix64(std::uint64_t x);
+// Uniform in [0, 1) from 64 random bits (their top 53), the same on every platform.
+double unit_interval(std::uint64_t bits);
 // Uniform in [0, bound) from a splitmix64 stream (rejection sampling: no modulo bias); bound > 0.
 std::uint64_t uniform_below(std::uint64_t& state, std::uint64_t bound);
 // Fisher-Yates shuffle driven by uniform_below: the same permutation on every platform.
