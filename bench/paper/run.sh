@@ -89,7 +89,8 @@ if recipe == "paper":
 c["loss"]["energy"] = energy
 c["task"]["name"] = task
 c["task"]["max_missing"] = int(max_missing)
-c["epochs"] = int(epochs)
+# The preset counts dataset epochs; a recipe's analytic curriculum epochs come on top of them.
+c["epochs"] = int(epochs) + c.get("curriculum", {}).get("epochs", 0)
 if loss == "rd":  # Table 1's "L_rd only": switch off every beamformer term
     for k in ("bf_rec", "bf_energy", "bf_tv"):
         c["loss"][k] = 0.0
