@@ -27,6 +27,9 @@ else
   MARK="results"
 fi
 [ -f "$CONFIG" ] || { echo "run.sh: no training config $CONFIG" >&2; exit 1; }
+# EPOCHS counts the sim run's dataset epochs; a recipe's analytic curriculum epochs come on top of them (the
+# real-only and fine-tuning runs have none: r2s2 transfer trains them on real frames alone).
+CURRICULUM_EPOCHS=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1])).get("curriculum", {}).get("epochs", 0))' "$CONFIG")
 SCENES=${SCENES:-4}
 FRAMES_PER_SCENE=${FRAMES_PER_SCENE:-4}
 EPOCHS=${EPOCHS:-3}
@@ -71,7 +74,7 @@ for task in $TASKS; do
   stamp "transfer $task"
   rm -rf "$OUT/$task"
   "$R2S2" transfer --sim "$OUT/sim" --real-train "$OUT/real_train" --real-test "$OUT/real_test" --task "$task" \
-    --out "$OUT/$task" --budgets "$BUDGETS" --config "$CONFIG" --epochs "$EPOCHS" \
+    --out "$OUT/$task" --budgets "$BUDGETS" --config "$CONFIG" --epochs "$(( EPOCHS + CURRICULUM_EPOCHS ))" \
     --finetune-epochs "$FINETUNE_EPOCHS" \
     --threads "$THREADS" --real-only-at-all-budgets >/dev/null
 done
@@ -79,6 +82,8 @@ stamp "done"
 echo $(( $(date +%s) - start )) > "$OUT/elapsed_s"
 fi
 elapsed=$(cat "$OUT/elapsed_s" 2>/dev/null || echo "?")
+SIM_EPOCHS_TEXT="$EPOCHS epochs"
+[ "$CURRICULUM_EPOCHS" = 0 ] || SIM_EPOCHS_TEXT="$CURRICULUM_EPOCHS analytic + $EPOCHS dataset epochs"
 
 # Results section of docs/transfer.md (between the markers), plots copied beside it.
 mkdir -p "$ROOT/docs/transfer"
@@ -87,7 +92,7 @@ for p in "$OUT/$first"/diagnostics/*.png; do cp "$p" "$ROOT/docs/transfer/"; don
 {
   echo "<!-- $MARK:begin (written by bench/transfer/run.sh) -->"
   echo "Measured $(date -u +%Y-%m-%d) on $(nproc) cores in ${elapsed} s: ${SCENES} scenes x ${FRAMES_PER_SCENE} sim frames,"
-  echo "real-train frames 0-33 (29 train, 5 val), real-test frames 34-48; sim run ${EPOCHS} epochs, real-only and"
+  echo "real-train frames 0-33 (29 train, 5 val), real-test frames 34-48; sim run ${SIM_EPOCHS_TEXT}, real-only and"
   echo "fine-tuning ${FINETUNE_EPOCHS} epochs; budgets ${BUDGETS}; training config ${CONFIG#$ROOT/}" \
        "(command: \`${RECIPE:+RECIPE=$RECIPE }SCENES=$SCENES FRAMES_PER_SCENE=$FRAMES_PER_SCENE EPOCHS=$EPOCHS FINETUNE_EPOCHS=$FINETUNE_EPOCHS bash bench/transfer/run.sh\`)."
   echo

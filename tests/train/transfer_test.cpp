@@ -106,5 +106,46 @@ TEST(Transfer, WritesOneRowPerModelAndBudget) {
   EXPECT_THROW(run_transfer(bad), Error);
 }
 
+TEST(Transfer, TheCurriculumIsPartOfTheSimRunOnly) {
+  const RadarConfig radar = test::tiny_radar();
+  test::TinyDatasetSpec spec;
+  spec.train_frames = 4;
+  spec.val_frames = 1;
+  const std::string sim = test::write_tiny_dataset(test::temp_dir("transfer_cur_sim"), radar, spec);
+  spec.seed = 41;
+  const std::string real_train = test::write_tiny_dataset(test::temp_dir("transfer_cur_real_train"), radar, spec);
+  spec.seed = 42;
+  spec.train_frames = 2;
+  spec.val_frames = 0;
+  const std::string real_test = test::write_tiny_dataset(test::temp_dir("transfer_cur_real_test"), radar, spec);
+
+  TransferOptions o;
+  o.sim_dir = sim;
+  o.real_train_dir = real_train;
+  o.real_test_dir = real_test;
+  o.out_dir = test::temp_dir("transfer_cur_out");
+  o.task = TaskKind::SuperResolution;
+  o.config = tiny_transfer_config();
+  o.config.epochs = 3;
+  o.config.curriculum.epochs = 2;  // 2 analytic epochs, then 1 on the sim dataset
+  o.diagnostics_frames = 0;
+  o.threads = 1;
+  o.quiet = true;
+  run_transfer(o);
+  auto run_config = [&](const std::string& run) {
+    return train_config_from_json(read_text_file(o.out_dir + "/runs/" + run + "/config.json"), run);
+  };
+  const TrainConfig sim_run = run_config("sim_only");
+  EXPECT_EQ(sim_run.curriculum.epochs, 2);
+  EXPECT_EQ(sim_run.epochs, 3);
+  // Real-only is the arm without any pretraining, and fine-tuning starts from the sim run: both train on real
+  // frames alone, for the sim run's dataset epochs when finetune_epochs is not set.
+  for (const char* run : {"real_only_all", "sim_finetuned_all"}) {
+    const TrainConfig c = run_config(run);
+    EXPECT_FALSE(c.curriculum.on()) << run;
+    EXPECT_EQ(c.epochs, 1) << run;
+  }
+}
+
 }  // namespace
 }  // namespace r2s2::train

@@ -338,7 +338,12 @@ TransferSummary run_transfer(const TransferOptions& o) {
   base.task.input_count = o.input_count;
   if (o.threads >= 0) base.threads = o.threads;
   base.validate();
-  const int ft_epochs = o.finetune_epochs > 0 ? o.finetune_epochs : base.epochs;
+  // Real-only and fine-tuning runs see real frames only: no analytic curriculum (that is pretraining, and
+  // real-only is the arm without any).
+  TrainConfig real_base = base;
+  real_base.curriculum = CurriculumConfig{};
+  real_base.epochs = o.finetune_epochs > 0 ? o.finetune_epochs : std::max(1, base.epochs - base.curriculum.epochs);
+  real_base.validate();
 
   auto log = [&](const std::string& s) {
     if (!o.quiet) std::cerr << "transfer: " << s << "\n";
@@ -406,8 +411,7 @@ TransferSummary run_transfer(const TransferOptions& o) {
   // 2. Real only and 3. sim-pretrained, fine-tuned on real, at each budget.
   for (int budget : o.budgets) {
     const int frames = budget == 0 ? real_train_available : std::min(budget, real_train_available);
-    TrainConfig cfg = base;
-    cfg.epochs = ft_epochs;
+    TrainConfig cfg = real_base;
     cfg.data.max_train_frames = budget;
     const std::string tag = budget_label(budget);
     if (o.real_only_per_budget || budget == 0) {

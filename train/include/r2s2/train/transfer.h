@@ -25,7 +25,10 @@ struct TransferOptions {
   std::vector<int> budgets{0}; // real training-frame budgets for fine-tuning (0 = all); default {all}
   bool real_only_per_budget = false; // also train real-only models at every budget; default off (only at "all")
   TrainConfig config;          // base config of every run (task fields are overwritten); seed, epochs, model...
-  int finetune_epochs = 0;     // epochs of fine-tuning and real-only runs; 0 = config.epochs
+                               // Its analytic curriculum, if any, is part of the sim run only: real-only and
+                               // fine-tuning runs train on real frames alone.
+  int finetune_epochs = 0;     // epochs of fine-tuning and real-only runs; 0 = config.epochs less its
+                               // curriculum epochs
   int eval_max_frames = 0;     // score at most this many frames per split; 0 = all
   int diagnostics_frames = 8;  // frames per dataset for the domain-gap plots; 0 = no plots
   int threads = 0;             // 0 = all cores
