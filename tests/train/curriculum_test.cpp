@@ -8,7 +8,6 @@
 #include "r2s2/core/beamform.h"
 #include "r2s2/core/constants.h"
 #include "r2s2/core/error.h"
-#include "r2s2/core/io_util.h"
 #include "r2s2/train/curriculum.h"
 #include "r2s2/train/data.h"
 #include "r2s2/train/trainer.h"
@@ -337,9 +336,9 @@ TEST_F(CurriculumTest, RestartLrStartsTheDatasetEpochsAtLrStart) {
 
 TEST_F(CurriculumTest, ARunWithACurriculumTrainsAndResumesExactly) {
   TrainConfig c = test::tiny_train_config(3, 3);
-  c.curriculum.epochs = 2;
+  c.curriculum.epochs = 1;
   c.curriculum.pair_fraction = 0.5;
-  c.curriculum.mix_fraction = 0.5;  // epoch 3: about half the samples analytic, seeded
+  c.curriculum.mix_fraction = 0.5;  // epochs 2-3: about half the samples analytic, seeded
   c.data.prefetch_batches = 2;
   auto opts = [&](const std::string& name) {
     TrainOptions o;
@@ -362,19 +361,11 @@ TEST_F(CurriculumTest, ARunWithACurriculumTrainsAndResumesExactly) {
     EXPECT_TRUE(std::isfinite(full.epochs[e].train_loss));
     EXPECT_EQ(full.epochs[e].train_loss, resumed.epochs[e].train_loss) << e;  // seeded analytic frames
   }
-  // Only the last analytic epoch is validated, so the best epoch is never an earlier one; the resumed run
-  // stopped before any best.pt existed and still ends with the same one.
-  EXPECT_TRUE(std::isnan(full.epochs[0].val_loss));
-  EXPECT_TRUE(std::isfinite(full.epochs[1].val_loss));
-  EXPECT_TRUE(std::isfinite(full.epochs[2].val_loss));
-  EXPECT_GE(full.best_epoch, 2);
-  EXPECT_EQ(full.best_epoch, resumed.best_epoch);
-  EXPECT_TRUE(file_exists(part.out_dir + "/best.pt"));
   // The mixed epochs differ from the same run without mixing (the analytic samples are really served).
   c.curriculum.mix_fraction = 0;
   const TrainSummary unmixed = train_model(opts("cur_unmixed"));
-  EXPECT_EQ(unmixed.epochs[1].train_loss, full.epochs[1].train_loss);
-  EXPECT_NE(unmixed.epochs[2].train_loss, full.epochs[2].train_loss);
+  EXPECT_EQ(unmixed.epochs[0].train_loss, full.epochs[0].train_loss);
+  EXPECT_NE(unmixed.epochs[1].train_loss, full.epochs[1].train_loss);
 }
 
 }  // namespace

@@ -524,9 +524,7 @@ bool record_epoch(const EpochLoop& loop, int epoch, double train_loss, double lr
   rec.seconds = seconds_since(epoch_start);
   info.epoch = epoch;
   const bool no_val = loop.frames.val.empty();
-  const bool skipped = !no_val && !std::isfinite(val[0]);  // an analytic epoch that was not validated
-  const bool better =
-      no_val ? true : !skipped && (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
+  const bool better = no_val ? true : (!std::isfinite(info.best_val_loss) || val[0] < info.best_val_loss);
   rec.best = better;
   info.epochs.push_back(rec);
   if (better) {
@@ -627,12 +625,7 @@ TrainSummary train_model(const TrainOptions& opt) {
     const auto epoch_start = Clock::now();
     double lr = 0;
     const double train_loss = train_epoch(loop, epoch, info, bar, lr);
-    // The scene validation loss cannot pick among analytic epochs (the model learns plane waves there, and a
-    // dataset epoch always follows or ends the curriculum), and it took a third of each crop-sized analytic
-    // epoch: only the last analytic epoch is validated.
-    const bool validate = epoch >= cfg.curriculum.epochs;
-    const bool better = record_epoch(loop, epoch, train_loss, lr, validate ? validation_losses(loop) : LossSums{}.means(),
-                                     epoch_start, info);
+    const bool better = record_epoch(loop, epoch, train_loss, lr, validation_losses(loop), epoch_start, info);
     if (run.lead) write_epoch_files(loop, opt.out_dir, info, better);
     bar.finish_epoch(epoch_summary(cfg, info.epochs.back(), !frames.val.empty()));
     if (run.group) run.group->barrier();
