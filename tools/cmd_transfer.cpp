@@ -27,8 +27,8 @@ void add_transfer(CLI::App& app) {
   cmd->add_option("--out", a->out, "Output directory: transfer.json, transfer.md, runs/, eval/, diagnostics/")->required();
   cmd->add_option("--budgets", a->budgets, "Real training-frame budgets for fine-tuning, e.g. 5,10,25,all")->capture_default_str();
   cmd->add_option("--config", a->config, "Base training config JSON (task keys are overwritten)")->check(CLI::ExistingFile);
-  cmd->add_option("--epochs", a->epochs, "Override the config's epochs of the sim run")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--finetune-epochs", a->finetune_epochs, "Epochs of fine-tuning and real-only runs (0 = as the sim run)")
+  cmd->add_option("--epochs", a->epochs, "Override the config's epochs of the sim run (its analytic curriculum epochs included)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--finetune-epochs", a->finetune_epochs, "Epochs of fine-tuning and real-only runs, which have no curriculum (0 = the sim run's dataset epochs)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--input-count", a->input_count, "Channels the model sees")->capture_default_str();
   cmd->add_flag("--real-only-at-all-budgets", a->budget_real_only, "Train a real-only model at every budget (default: only 'all')");
