@@ -91,17 +91,19 @@ PlaneWaveResult complete_plane_wave(const Reconstructor& model, const ShippedMod
   po.noise_power = samples / std::pow(10.0, kWaveSnrDb / 10.0);
   po.seed = 7;
   po.threads = 1;
-  AdcCube adc = point_target_cube(radar, {t}, po);
-  std::vector<cfloat> error(adc.dim(0), cfloat(1, 0));
+  const AdcCube ideal_adc = point_target_cube(radar, {t}, po);
+  AdcCube adc = ideal_adc;
   for (std::size_t c = 0; c < adc.dim(0); ++c) {
     const double g = c < card.gains_db.size() ? std::pow(10.0, card.gains_db[c] / 20.0) : 1.0;
     const double ph = c < card.phases_deg.size() ? card.phases_deg[c] * kPi / 180.0 : 0.0;
-    error[c] = std::polar(static_cast<float>(g), static_cast<float>(ph));
+    const cfloat error = std::polar(static_cast<float>(g), static_cast<float>(ph));
     cfloat* p = &adc(c, 0, 0);
-    for (std::size_t i = 0; i < adc.dim(1) * adc.dim(2); ++i) p[i] *= error[c];
+    for (std::size_t i = 0; i < adc.dim(1) * adc.dim(2); ++i) p[i] *= error;
   }
   const RangeDopplerCube full = model.ula_range_doppler(adc);
-  const std::vector<int> ula_channel = radar.azimuth_ula().channels;
+  // The same wave without channel errors, through the same preprocessing: the per-channel ratio at the peak
+  // cell is the calibration, the errors together with what TDM disambiguation did with them.
+  const RangeDopplerCube ideal = model.ula_range_doppler(ideal_adc);
   std::vector<bool> known = model.default_known();
   if (std::all_of(known.begin(), known.end(), [](bool k) { return k; }))
     for (std::size_t c = known.size() / 4; c < 3 * known.size() / 4; c += 2) known[c] = false;
@@ -129,7 +131,7 @@ PlaneWaveResult complete_plane_wave(const Reconstructor& model, const ShippedMod
   res.completion_error = std::sqrt(err / ref);
   Array3<cfloat> cell(full.dim(0), 1, 1);
   for (std::size_t c = 0; c < full.dim(0); ++c)
-    cell(c, 0, 0) = done(c, peak_r, peak_d) / error[static_cast<std::size_t>(ula_channel[c])];
+    cell(c, 0, 0) = done(c, peak_r, peak_d) * (ideal(c, peak_r, peak_d) / full(c, peak_r, peak_d));
   constexpr int kBins = 2048;
   const Array3<cfloat> beam = channel_fft(cell, kBins, 1);
   const std::vector<double> sine = fft_sine_axis(radar, kBins);
@@ -160,10 +162,12 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
   for (const auto& m : shipped_models()) {
     SCOPED_TRACE(m.name);
     // Not checked: the awr1843-usrr models, fine-tuned on the uncalibrated road recording (fitted channel
-    // gains span 16 dB and phases 120 deg). On a clean plane wave, with or without the fitted errors applied,
-    // they complete to a relative error of 0.82-1.24 (measured over -30..30 deg): no better than zero-fill.
-    // On the recording's held-out frames they do beat zero-fill (their cards); the plane-wave case is not
-    // what they learned. Recorded as not met in docs/training.md ("Shipped models").
+    // gains span 16 dB and phases 120 deg). Retrained with the analytic curriculum (2026-12-21), on a clean
+    // plane wave with the fitted errors they complete to a relative error of 0.42-1.03 (superres, -30..30
+    // deg) and 1.22 (sparse, broadside), and their beams peak up to 7.7 deg off (superres at +-17 deg and
+    // inside) or on a lobe (+-30 deg), where the untrained control peaks within 0.05 deg. On the recording's
+    // held-out frames they do beat zero-fill (their cards); a clean plane wave is not what they learned.
+    // Recorded as not met in docs/training.md ("Shipped models").
     if (m.radar_name != "paper-16ch") {
       std::printf("%s: plane-wave check not applied (real-device fine-tuned model)\n", m.name.c_str());
       continue;
