@@ -36,7 +36,8 @@ whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"]
 no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0
 curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
 curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}
-curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = r["curriculum"]'
+curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = r["curriculum"]
+curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], max_clusters=28)'
 
 while IFS='|' read -r name what edit; do
   run="$OUT/$name"

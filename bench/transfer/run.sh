@@ -8,6 +8,7 @@
 #
 # Environment: R2S2 (binary, default build/tools/r2s2), R2S2_REAL_DATA (default ../shared/realdata beside
 # the repository), RESULTS_ONLY (set: only rewrite the docs from OUT), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS,
+# OMP_WAIT_POLICY (default PASSIVE),
 # RECIPE (unset: the default U-Net with bench/transfer/train.json, written between the results markers of
 # docs/transfer.md; NAME: configs/train/NAME.json, default OUT build/transfer-bench-NAME, written between the
 # results[NAME] markers; the real imports, the hardware fit and the simulated data are taken from
@@ -37,6 +38,8 @@ FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-2}
 BUDGETS=${BUDGETS:-5,10,all}
 TASKS=${TASKS:-superres sparse}
 THREADS=${THREADS:-2}
+# Idle OpenMP threads sleep instead of spinning against the loader threads (docs/training.md, "Speed").
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 RADAR=$ROOT/configs/radars/awr1843-usrr.json
 CAPTURE=$ROOT/configs/captures/awr1843-road.json
 DOC=$ROOT/docs/transfer.md
