@@ -32,9 +32,9 @@ namespace fs = std::filesystem;
 // Relative error |y_completed - y_full| / |y_full| over the completed channels at the wave's peak cell.
 // The untrained control scores exactly 1: its output layer starts at zero, so it is zero-fill. The shipped
 // models, trained on scenes where a cell rarely holds one clean wave, complete a clean one conservatively:
-// measured 0.20-0.74 over -30..30 deg (superres 0.32-0.72, missing 0.20-0.74). 0.8 keeps that with a margin
-// the deterministic test (fixed seeds) does not need, and fails any model that is not better than zero-fill
-// by a fifth.
+// measured 0.11-0.77 over -30..30 deg (superres 0.22-0.77, worst at broadside; missing 0.11-0.33; sparse at
+// broadside 0.67). 0.8 keeps that with a margin the deterministic test (fixed seeds) does not need, and fails
+// any model that is not better than zero-fill by a fifth.
 constexpr double kCompletionTolerance = 0.8;
 constexpr double kAngleToleranceDeg = 1.6;
 constexpr double kWaveSnrDb = 40.0;  // per-channel SNR of the test wave in its range-Doppler cell
