@@ -109,7 +109,8 @@ def training_line(run):
     if not epochs:
         return "| %s | - | - | - | - |" % run
     last = epochs[-1]
-    best = min(e.get("val_loss", float("inf")) for e in epochs)
+    # An epoch without validation frames, or one that was not validated, has val_loss null.
+    best = min((e["val_loss"] for e in epochs if e.get("val_loss") is not None), default=float("nan"))
     secs = sum(e.get("seconds", 0.0) for e in epochs)
     return "| %s | %d | %.4g | %.4g | %.0f |" % (run, len(epochs), last.get("train_loss", float("nan")), best, secs)
 
