@@ -18,6 +18,30 @@ TrainConfig tiny_transfer_config() {
   return c;
 }
 
+// Three tiny analytic datasets (sim, real-train, real-test; the real ones drawn from other seeds) and the
+// options that join them, with every other option at its default.
+TransferOptions tiny_transfer(const std::string& name, int train_frames, int val_frames, int test_frames,
+                              unsigned real_seed, double real_noise_power) {
+  const RadarConfig radar = test::tiny_radar();
+  test::TinyDatasetSpec spec;
+  spec.train_frames = train_frames;
+  spec.val_frames = val_frames;
+  TransferOptions o;
+  o.sim_dir = test::write_tiny_dataset(test::temp_dir(name + "_sim"), radar, spec);
+  spec.seed = real_seed;
+  spec.noise_power = real_noise_power;
+  o.real_train_dir = test::write_tiny_dataset(test::temp_dir(name + "_real_train"), radar, spec);
+  spec.seed = real_seed + 1;
+  spec.train_frames = test_frames;
+  spec.val_frames = 0;
+  o.real_test_dir = test::write_tiny_dataset(test::temp_dir(name + "_real_test"), radar, spec);
+  o.out_dir = test::temp_dir(name + "_out");
+  o.config = tiny_transfer_config();
+  o.threads = 1;
+  o.quiet = true;
+  return o;
+}
+
 TEST(Transfer, ParsesBudgets) {
   EXPECT_EQ(parse_budgets("5,10,25,all"), (std::vector<int>{5, 10, 25, 0}));
   EXPECT_EQ(parse_budgets("all"), (std::vector<int>{0}));
@@ -27,30 +51,11 @@ TEST(Transfer, ParsesBudgets) {
 }
 
 TEST(Transfer, WritesOneRowPerModelAndBudget) {
-  const RadarConfig radar = test::tiny_radar();
-  test::TinyDatasetSpec spec;
-  spec.train_frames = 6;
-  spec.val_frames = 2;
-  const std::string sim = test::write_tiny_dataset(test::temp_dir("transfer_sim"), radar, spec);
-  spec.seed = 31;
-  spec.noise_power = 1e-2;  // a "real" domain: other targets, more noise
-  const std::string real_train = test::write_tiny_dataset(test::temp_dir("transfer_real_train"), radar, spec);
-  spec.seed = 32;
-  spec.train_frames = 3;
-  spec.val_frames = 0;
-  const std::string real_test = test::write_tiny_dataset(test::temp_dir("transfer_real_test"), radar, spec);
-
-  TransferOptions o;
-  o.sim_dir = sim;
-  o.real_train_dir = real_train;
-  o.real_test_dir = real_test;
-  o.out_dir = test::temp_dir("transfer_out");
+  // The "real" domain: other targets, more noise.
+  TransferOptions o = tiny_transfer("transfer", 6, 2, 3, 31, 1e-2);
   o.task = TaskKind::Sparse;
   o.budgets = {2, 0};
-  o.config = tiny_transfer_config();
   o.diagnostics_frames = 2;
-  o.threads = 1;
-  o.quiet = true;
   const TransferSummary s = run_transfer(o);
   EXPECT_EQ(s.task, "sparse");
   EXPECT_EQ(s.real_test_frames, 3);
@@ -107,30 +112,11 @@ TEST(Transfer, WritesOneRowPerModelAndBudget) {
 }
 
 TEST(Transfer, TheCurriculumIsPartOfTheSimRunOnly) {
-  const RadarConfig radar = test::tiny_radar();
-  test::TinyDatasetSpec spec;
-  spec.train_frames = 4;
-  spec.val_frames = 1;
-  const std::string sim = test::write_tiny_dataset(test::temp_dir("transfer_cur_sim"), radar, spec);
-  spec.seed = 41;
-  const std::string real_train = test::write_tiny_dataset(test::temp_dir("transfer_cur_real_train"), radar, spec);
-  spec.seed = 42;
-  spec.train_frames = 2;
-  spec.val_frames = 0;
-  const std::string real_test = test::write_tiny_dataset(test::temp_dir("transfer_cur_real_test"), radar, spec);
-
-  TransferOptions o;
-  o.sim_dir = sim;
-  o.real_train_dir = real_train;
-  o.real_test_dir = real_test;
-  o.out_dir = test::temp_dir("transfer_cur_out");
+  TransferOptions o = tiny_transfer("transfer_cur", 4, 1, 2, 41, test::TinyDatasetSpec{}.noise_power);
   o.task = TaskKind::SuperResolution;
-  o.config = tiny_transfer_config();
   o.config.epochs = 3;
   o.config.curriculum.epochs = 2;  // 2 analytic epochs, then 1 on the sim dataset
   o.diagnostics_frames = 0;
-  o.threads = 1;
-  o.quiet = true;
   run_transfer(o);
   auto run_config = [&](const std::string& run) {
     return train_config_from_json(read_text_file(o.out_dir + "/runs/" + run + "/config.json"), run);
