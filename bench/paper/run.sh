@@ -6,7 +6,9 @@
 #   BUILD_DIR  holds tools/r2s2 (default: build)
 #   SCALE      small (what docs/results.md reports) or paper (larger; documented, not run here)
 #   OUT_DIR    default: BUILD_DIR/bench-paper-SCALE. A rerun reuses the dataset and finished runs.
-# Environment: THREADS (default 2), OMP_WAIT_POLICY (default PASSIVE, see docs/training.md), DOCS (default 1:
+# Environment: THREADS (default 2: the cores the run may use), JOBS (default 2: trainings that run at once, each
+#   with THREADS / JOBS LibTorch threads, at least 1; see below), OMP_WAIT_POLICY (default PASSIVE, see
+#   docs/training.md), DOCS (default 1:
 #   rewrite the generated part of docs/results.md, between its bench/paper markers; 0 = leave the docs alone),
 #   RECIPE (default paper: the training config configs/train/RECIPE.json every run starts from; a recipe other
 #   than paper writes its own block of docs/results.md, between bench/paper[RECIPE] markers, and its default
@@ -23,6 +25,9 @@ CONFIG="$ROOT/configs/train/$RECIPE.json"
 if [ "$RECIPE" = paper ]; then SUFFIX=""; MARK="bench/paper"; else SUFFIX="-$RECIPE"; MARK="bench/paper[$RECIPE]"; fi
 OUT=${3:-$BUILD_DIR/bench-paper-$SCALE$SUFFIX}
 THREADS=${THREADS:-2}
+JOBS=${JOBS:-2}
+[[ "$JOBS" =~ ^[1-9][0-9]*$ ]] || { echo "JOBS must be a positive integer, not '$JOBS'" >&2; exit 1; }
+JOB_THREADS=$(( THREADS / JOBS > 0 ? THREADS / JOBS : 1 ))
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 R2S2="$BUILD_DIR/tools/r2s2"
 [ -x "$R2S2" ] || { echo "no $R2S2: build first (cmake -S . -B build && make -C build -j2)" >&2; exit 1; }
@@ -50,7 +55,8 @@ LOG="$OUT/commands.log"
 run() { echo "+ $*" | tee -a "$LOG" >&2; /usr/bin/time -f "  %e s wall" -a -o "$LOG" "$@"; }
 
 echo "recipe $RECIPE ($CONFIG), scale $SCALE: $SCENES scenes x $FRAMES frames (urban,highway), val fraction $VAL_FRACTION," \
-     "$EPOCHS epochs, batch $BATCH, threads $THREADS" | tee -a "$LOG"
+     "$EPOCHS epochs, batch $BATCH, threads $THREADS, $JOBS trainings at once with $JOB_THREADS LibTorch threads each" \
+     | tee -a "$LOG"
 
 # 1. Dataset: procedural urban + highway scenes, simulated with the paper radar, split by scene.
 # (A shared dataset, linked above, was made by this very command under the default recipe's OUT_DIR.)
@@ -98,14 +104,33 @@ json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
 PY
 done <<< "$RUNS"
 
-# 3. Train each model (skipped when its run finished before).
+# 3. Train each model (skipped when its run finished before), JOBS at a time. The small models' steps are too
+#    short for two LibTorch threads to share well: on 2 cores, two 1-thread trainings side by side finish a
+#    superres epoch each in 3.7 s, one 2-thread training in 3.1 s (docs/results.md). The thread count changes
+#    float rounding only, not the seeds or the draws. The longest run (missing) starts first. Each training's
+#    output goes to OUT/logs/NAME.log, its command and wall time to the commands log.
+mkdir -p "$OUT/logs"
+train_one() {
+  local name=$1 task=$2
+  local cmd=("$R2S2" train --data "$DATA" --task "$task" --config "$OUT/configs/$name.json" --out "$OUT/runs/$name"
+             --threads "$JOB_THREADS" --no-progress)
+  rm -rf "$OUT/runs/$name"
+  echo "+ ${cmd[*]} (log: $OUT/logs/$name.log)" >&2
+  local t0=$SECONDS
+  "${cmd[@]}" > "$OUT/logs/$name.log" 2>&1 || { echo "training $name failed: see $OUT/logs/$name.log" >&2; return 1; }
+  touch "$OUT/runs/$name/done"
+  printf '+ %s\n  %s s wall\n' "${cmd[*]}" "$(( SECONDS - t0 ))" >> "$LOG"  # one write: jobs do not interleave
+}
+pending=$( { printf '%s\n' "$RUNS" | grep '^missing '; printf '%s\n' "$RUNS" | grep -v '^missing '; } || true)
+failed=0
 while read -r name task loss energy; do
   if [ -f "$OUT/runs/$name/done" ]; then echo "reuse $OUT/runs/$name" >&2; continue; fi
-  rm -rf "$OUT/runs/$name"
-  run "$R2S2" train --data "$DATA" --task "$task" --config "$OUT/configs/$name.json" --out "$OUT/runs/$name" \
-      --threads "$THREADS" --no-progress
-  touch "$OUT/runs/$name/done"
-done <<< "$RUNS"
+  while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n || failed=1; done
+  [ "$failed" = 0 ] || break
+  train_one "$name" "$task" &
+done <<< "$pending"
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
+[ "$failed" = 0 ] || { echo "bench/paper: a training failed; finished runs are kept, a rerun resumes" >&2; exit 1; }
 
 # 4. Evaluate on the validation split against the baselines and the oracle_gated reference (every figure with its
 #    95 % bootstrap interval over scenes; docs/training.md, "Metrics").

@@ -2,6 +2,7 @@
 #include "r2s2/core/constants.h"
 #include "r2s2/core/point_targets.h"
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <random>
@@ -10,9 +11,6 @@
 #include "r2s2/core/parallel.h"
 
 namespace r2s2 {
-
-namespace {
-}
 
 AdcCube point_target_cube(const RadarConfig& radar, const std::vector<PointScatterer>& targets,
                           const PointTargetCubeOptions& options) {
@@ -29,16 +27,23 @@ AdcCube point_target_cube(const RadarConfig& radar, const std::vector<PointScatt
   const bool real = w.sampling == Sampling::Real;
   AdcCube cube(va.size(), w.chirp_loops_per_frame, w.samples_per_chirp);
   const std::size_t rows = va.size() * static_cast<std::size_t>(w.chirp_loops_per_frame);
+  // Each target's unit direction, once, not per row: crop-sized frames have rows of only 32 samples.
+  std::vector<std::array<double, 3>> direction(targets.size());
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const PointScatterer& t = targets[i];
+    direction[i] = {std::sin(t.azimuth_rad) * std::cos(t.elevation_rad), std::sin(t.elevation_rad),
+                    -std::cos(t.azimuth_rad) * std::cos(t.elevation_rad)};
+  }
   parallel_for(rows, options.threads, [&](std::size_t r0, std::size_t r1) {
     for (std::size_t row = r0; row < r1; ++row) {
       const std::size_t ch = row / w.chirp_loops_per_frame, loop = row % w.chirp_loops_per_frame;
       const double t_chirp = static_cast<double>(loop) * radar.loop_period_s() + va[ch].tdm_slot * radar.chirp_period_s();
       cfloat* out = cube.row(ch, loop);
-      for (const PointScatterer& t : targets) {
-        const double ux = std::sin(t.azimuth_rad) * std::cos(t.elevation_rad), uy = std::sin(t.elevation_rad),
-                     uz = -std::cos(t.azimuth_rad) * std::cos(t.elevation_rad);
+      for (std::size_t i = 0; i < targets.size(); ++i) {
+        const PointScatterer& t = targets[i];
+        const auto& u = direction[i];
         const auto& p = va[ch].position_m;
-        const double offset = -(p[0] * ux + p[1] * uy + p[2] * uz);
+        const double offset = -(p[0] * u[0] + p[1] * u[1] + p[2] * u[2]);
         // With t_fast = t0 + s / fs the delay is tau0 + beta s, so the beat phase
         // 2 pi (f0 tau + slope tau t_fast) + phi is exactly quadratic in s: a + b s + c s^2. It is
         // accumulated by phasor recurrence (two complex products per sample instead of a sine and a
