@@ -20,7 +20,7 @@ namespace {
 // heap instead, grow the heap in large steps (untouched padding costs address space, not memory) and do not
 // hand the heap top back to the kernel. The threshold is over glibc's 32 MiB dynamic maximum, which mallopt
 // accepts: the missing task's 16-channel buffers reach 32-64 MiB, and at 32 MiB its analytic epochs spent
-// half their time in page faults (1.8 M faults in a 2-epoch run, 0.35 M at 64 MiB). Environment settings
+// half their time in page faults (a 2-epoch run: 1.5 M faults and 24 s, against 0.25 M and 15 s). Environment settings
 // (MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_) win over these.
 void keep_activation_memory() {
 #if defined(__GLIBC__)

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""The summary table of docs/results.md ("Where the models stand"): the three recipes' bench/paper runs side by
+side with the best competitor and the oracle_gated headroom, per task and figure.
+
+usage: standing.py BUILD_DIR [SCALE] [--docs DOC]
+  Reads BUILD_DIR/bench-paper-SCALE{-local-curriculum,-local,}/eval/TASK/metrics.json (bench/paper/run.sh with
+  RECIPE=local-curriculum, local and paper). Prints the table; with --docs, also writes it into DOC between its
+  bench/paper[standing] markers (bench/replace_block.py). The best competitor is picked per figure from the
+  curriculum run's evaluation (every recipe's evaluation holds the same baselines): zero-fill, gated Burg,
+  plane_wave and, where they interpolate rather than extrapolate, linear and cubic.
+"""
+import json
+import os
+import subprocess
+import sys
+
+RECIPES = [("-local-curriculum", "curriculum recipe (the shipped models' recipe)"), ("-local", "local recipe"), ("", "paper U-Net")]
+COMPETITORS = ["zero_fill", "linear", "cubic", "burg", "plane_wave"]
+LABEL = {"zero_fill": "zero-fill", "burg": "Burg", "plane_wave": "plane_wave", "linear": "linear", "cubic": "cubic"}
+FIGURES = [("bf_l1", "BF L1", "%.3f", False), ("signal_bf_l1", "signal BF L1", "%.3f", False),
+           ("bf_psnr_db", "BF PSNR", "%.2f", True)]
+MARK = "bench/paper[standing]"
+
+
+def load(path):
+    try:
+        with open(path) as f:
+            return json.load(f)["methods"]
+    except (OSError, ValueError, KeyError) as e:
+        sys.exit(f"standing.py: {path}: {e} (run bench/paper/run.sh for that recipe first)")
+
+
+def cell(m, key, fmt):
+    ci = m.get(key + "_ci95")
+    text = fmt % m[key]
+    return text if not ci or None in ci else f"{text} [{fmt % ci[0]}, {fmt % ci[1]}]"
+
+
+def table(build, scale):
+    rows = ["| task | figure | " + " | ".join(label for _, label in RECIPES) +
+            " | best competitor | oracle_gated (headroom) |", "|---" * (len(RECIPES) + 4) + "|"]
+    for task in ("superres", "sparse", "missing"):
+        runs = [load(os.path.join(build, f"bench-paper-{scale}{suffix}", "eval", task, "metrics.json"))
+                for suffix, _ in RECIPES]
+        base = runs[0]
+        rivals = [c for c in COMPETITORS if c in base and not (c in ("linear", "cubic") and base[c].get("extrapolates"))]
+        for key, label, fmt, higher_is_better in FIGURES:
+            pick = max if higher_is_better else min
+            best = pick(rivals, key=lambda c: base[c][key])
+            models = " | ".join(("**%s**" if i == 0 else "%s") % cell(r["model"], key, fmt) for i, r in enumerate(runs))
+            rows.append(f"| {task} | {label} | {models} | {LABEL[best]} {cell(base[best], key, fmt)} | "
+                        f"{fmt % base['oracle_gated'][key]} |")
+    return "\n".join(rows)
+
+
+def main(argv):
+    args = [a for a in argv if not a.startswith("--")]
+    docs = None
+    if "--docs" in argv:
+        i = argv.index("--docs")
+        if i + 1 >= len(argv):
+            sys.exit("standing.py: --docs needs a file")
+        docs = argv[i + 1]
+        args.remove(docs)
+    if not 1 <= len(args) <= 2:
+        sys.exit(__doc__)
+    text = table(args[0], args[1] if len(args) > 1 else "small")
+    print(text)
+    if docs:
+        block = os.path.join(args[0], "standing.docs.md")
+        with open(block, "w") as f:
+            f.write(f"<!-- {MARK}:begin (written by bench/paper/standing.py; do not edit by hand) -->\n{text}\n"
+                    f"<!-- {MARK}:end -->\n")
+        here = os.path.dirname(os.path.abspath(__file__))
+        subprocess.run([sys.executable, os.path.join(here, "..", "replace_block.py"), docs, block,
+                        f"<!-- {MARK}:begin", f"<!-- {MARK}:end -->"], check=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
