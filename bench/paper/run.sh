@@ -13,7 +13,8 @@
 #   RECIPE (default paper: the training config configs/train/RECIPE.json every run starts from; a recipe other
 #   than paper writes its own block of docs/results.md, between bench/paper[RECIPE] markers, and its default
 #   OUT_DIR is BUILD_DIR/bench-paper-SCALE-RECIPE; it reuses BUILD_DIR/bench-paper-SCALE/data when present),
-#   DATA_ONLY (1: make the dataset and stop).
+#   DATA_ONLY (1: make the dataset and stop), EPOCHS (default: the preset's; dataset epochs per run, a recipe's
+#   curriculum epochs come on top; the docs block's command line names it when set).
 set -euo pipefail
 
 BUILD_DIR=${1:-build}
@@ -37,12 +38,17 @@ R2S2="$BUILD_DIR/tools/r2s2"
 # two urban); it was chosen from the split alone, before any training. The small preset's short schedule
 # takes larger steps than the paper's learning rate (3.141e-4 to 3.141e-7, for 30 epochs of 8000 frames).
 DATA_SEED=1
+EPOCHS_SET=${EPOCHS:-}
 case "$SCALE" in
   small) SCENES=24;  FRAMES=8;  FRAME_RATE=2;  VAL_FRACTION=0.25; EPOCHS=10; BATCH=8;  LR=1e-3:1e-6 ;;
   paper) SCENES=200; FRAMES=40; FRAME_RATE=10; VAL_FRACTION=0.2;  EPOCHS=30; BATCH=16; LR=3.141e-4:3.141e-7 ;;
   *) echo "SCALE must be small or paper, not '$SCALE'" >&2; exit 1 ;;
 esac
 MAX_MISSING=8
+if [ -n "$EPOCHS_SET" ]; then
+  [[ "$EPOCHS_SET" =~ ^[1-9][0-9]*$ ]] || { echo "EPOCHS must be a positive integer, not '$EPOCHS_SET'" >&2; exit 1; }
+  EPOCHS=$EPOCHS_SET
+fi
 
 mkdir -p "$OUT/configs" "$OUT/runs" "$OUT/eval"
 start=$(date +%s)
@@ -155,7 +161,7 @@ if [ "${DOCS:-1}" = 1 ]; then
   elapsed=$(( $(date +%s) - start ))
   {
     echo "<!-- $MARK:begin (written by bench/paper/run.sh; do not edit by hand) -->"
-    echo "Measured $(date -u +%Y-%m-%d) with \`RECIPE=$RECIPE bash bench/paper/run.sh $BUILD_DIR $SCALE\` on $(nproc) cores" \
+    echo "Measured $(date -u +%Y-%m-%d) with \`RECIPE=$RECIPE ${EPOCHS_SET:+EPOCHS=$EPOCHS_SET }bash bench/paper/run.sh $BUILD_DIR $SCALE\` on $(nproc) cores" \
          "($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), threads $THREADS; this run took" \
          "${elapsed} s (steps already finished in OUT are reused and not counted)."
     echo
