@@ -14,7 +14,7 @@ import os
 import subprocess
 import sys
 
-RECIPES = [("-local-curriculum", "curriculum recipe (the shipped models' recipe)"), ("-local", "local recipe"), ("", "paper U-Net")]
+RECIPES = [("-local-curriculum", "curriculum recipe"), ("-local", "local recipe"), ("", "paper U-Net")]
 COMPETITORS = ["zero_fill", "linear", "cubic", "burg", "plane_wave"]
 LABEL = {"zero_fill": "zero-fill", "burg": "Burg", "plane_wave": "plane_wave", "linear": "linear", "cubic": "cubic"}
 FIGURES = [("bf_l1", "BF L1", "%.3f", False), ("signal_bf_l1", "signal BF L1", "%.3f", False),
@@ -36,8 +36,22 @@ def cell(m, key, fmt):
     return text if not ci or None in ci else f"{text} [{fmt % ci[0]}, {fmt % ci[1]}]"
 
 
+def schedule(run_dir):
+    """The run's epochs as its superres config has them: "E epochs" or "A analytic + D dataset epochs"."""
+    path = os.path.join(run_dir, "configs", "superres.json")
+    try:
+        with open(path) as f:
+            c = json.load(f)
+        analytic = c.get("curriculum", {}).get("epochs", 0)
+        total = c["epochs"]
+    except (OSError, ValueError, KeyError) as e:
+        sys.exit(f"standing.py: {path}: {e}")
+    return f"{analytic} analytic + {total - analytic} dataset epochs" if analytic else f"{total} epochs"
+
+
 def table(build, scale):
-    rows = ["| task | figure | " + " | ".join(label for _, label in RECIPES) +
+    labels = [f"{label} ({schedule(os.path.join(build, f'bench-paper-{scale}{suffix}'))})" for suffix, label in RECIPES]
+    rows = ["| task | figure | " + " | ".join(labels) +
             " | best competitor | oracle_gated (headroom) |", "|---" * (len(RECIPES) + 4) + "|"]
     for task in ("superres", "sparse", "missing"):
         runs = [load(os.path.join(build, f"bench-paper-{scale}{suffix}", "eval", task, "metrics.json"))
