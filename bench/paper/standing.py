@@ -9,6 +9,7 @@ usage: standing.py BUILD_DIR [SCALE] [--docs DOC]
   curriculum run's evaluation (every recipe's evaluation holds the same baselines): zero-fill, gated Burg,
   plane_wave and, where they interpolate rather than extrapolate, linear and cubic.
 """
+import argparse
 import json
 import os
 import subprocess
@@ -22,12 +23,19 @@ FIGURES = [("bf_l1", "BF L1", "%.3f", False), ("signal_bf_l1", "signal BF L1", "
 MARK = "bench/paper[standing]"
 
 
-def load(path):
+def read_json(path, hint=""):
     try:
         with open(path) as f:
-            return json.load(f)["methods"]
-    except (OSError, ValueError, KeyError) as e:
-        sys.exit(f"standing.py: {path}: {e} (run bench/paper/run.sh for that recipe first)")
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        sys.exit(f"standing.py: {path}: {e}{hint}")
+
+
+def load(path):
+    methods = read_json(path, " (run bench/paper/run.sh for that recipe first)").get("methods")
+    if methods is None:
+        sys.exit(f"standing.py: {path}: no 'methods'")
+    return methods
 
 
 def cell(m, key, fmt):
@@ -39,13 +47,10 @@ def cell(m, key, fmt):
 def schedule(run_dir):
     """The run's epochs as its superres config has them: "E epochs" or "A analytic + D dataset epochs"."""
     path = os.path.join(run_dir, "configs", "superres.json")
-    try:
-        with open(path) as f:
-            c = json.load(f)
-        analytic = c.get("curriculum", {}).get("epochs", 0)
-        total = c["epochs"]
-    except (OSError, ValueError, KeyError) as e:
-        sys.exit(f"standing.py: {path}: {e}")
+    c = read_json(path)
+    if "epochs" not in c:
+        sys.exit(f"standing.py: {path}: no 'epochs'")
+    analytic, total = c.get("curriculum", {}).get("epochs", 0), c["epochs"]
     return f"{analytic} analytic + {total - analytic} dataset epochs" if analytic else f"{total} epochs"
 
 
@@ -68,20 +73,16 @@ def table(build, scale):
 
 
 def main(argv):
-    args = [a for a in argv if not a.startswith("--")]
-    docs = None
-    if "--docs" in argv:
-        i = argv.index("--docs")
-        if i + 1 >= len(argv):
-            sys.exit("standing.py: --docs needs a file")
-        docs = argv[i + 1]
-        args.remove(docs)
-    if not 1 <= len(args) <= 2:
-        sys.exit(__doc__)
-    text = table(args[0], args[1] if len(args) > 1 else "small")
+    parser = argparse.ArgumentParser(description="The summary table of docs/results.md (bench/paper).")
+    parser.add_argument("build")
+    parser.add_argument("scale", nargs="?", default="small")
+    parser.add_argument("--docs", metavar="DOC", help="also write the table into DOC between its markers")
+    a = parser.parse_args(argv)
+    docs = a.docs
+    text = table(a.build, a.scale)
     print(text)
     if docs:
-        block = os.path.join(args[0], "standing.docs.md")
+        block = os.path.join(a.build, "standing.docs.md")
         with open(block, "w") as f:
             f.write(f"<!-- {MARK}:begin (written by bench/paper/standing.py; do not edit by hand) -->\n{text}\n"
                     f"<!-- {MARK}:end -->\n")
