@@ -29,7 +29,9 @@ def main():
     a = p.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     commit = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-    dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no"],
+    # models/ is this script's own output: rewriting it while the models train does not make the code dirty.
+    dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--untracked-files=no", "--", ".",
+                            ":(exclude)models"],
                            capture_output=True, text=True).stdout.strip() != ""
     def run_time(run):
         seconds, epochs = 0.0, 0
