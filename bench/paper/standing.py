@@ -15,8 +15,10 @@ import os
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tables import competitors  # noqa: E402  (the one definition of who the model must beat)
+
 RECIPES = [("-local-curriculum", "curriculum recipe"), ("-local", "local recipe"), ("", "paper U-Net")]
-COMPETITORS = ["zero_fill", "linear", "cubic", "burg", "plane_wave"]
 LABEL = {"zero_fill": "zero-fill", "burg": "Burg", "plane_wave": "plane_wave", "linear": "linear", "cubic": "cubic"}
 FIGURES = [("bf_l1", "BF L1", "%.3f", False), ("signal_bf_l1", "signal BF L1", "%.3f", False),
            ("bf_psnr_db", "BF PSNR", "%.2f", True)]
@@ -62,7 +64,7 @@ def table(build, scale):
         runs = [load(os.path.join(build, f"bench-paper-{scale}{suffix}", "eval", task, "metrics.json"))
                 for suffix, _ in RECIPES]
         base = runs[0]
-        rivals = [c for c in COMPETITORS if c in base and not (c in ("linear", "cubic") and base[c].get("extrapolates"))]
+        rivals = competitors(base)
         for key, label, fmt, higher_is_better in FIGURES:
             pick = max if higher_is_better else min
             best = pick(rivals, key=lambda c: base[c][key])

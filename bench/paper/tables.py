@@ -2,12 +2,11 @@
 """Collect bench/paper's eval/*/metrics.json and runs/*/metrics.jsonl into Markdown tables (stdout).
 
 Usage: tables.py OUT_DIR MAX_MISSING
+Importable: standing.py uses competitors(); report(out_dir, max_missing) returns the tables' lines.
 """
+import argparse
 import json
 import os
-import sys
-
-out_dir, max_missing = sys.argv[1], int(sys.argv[2])
 # Every figure of r2s2 eval's metrics.json (docs/training.md, "Metrics"), in its order. rd_l1 / bf_l1 are the
 # paper reading of eq. 3 (ratio of norms), the one the paper's tables compare with.
 METRICS = [("rd_l1", "RD L1", "%.4f"), ("bf_l1", "BF L1", "%.4f"),
@@ -18,7 +17,7 @@ METRICS = [("rd_l1", "RD L1", "%.4f"), ("bf_l1", "BF L1", "%.4f"),
 REFERENCE = "oracle_gated"  # headroom row (label on signal cells, zero elsewhere), not a competitor
 
 
-def load(name):
+def load(out_dir, name):
     with open(os.path.join(out_dir, "eval", name, "metrics.json")) as f:
         return json.load(f)
 
@@ -83,8 +82,8 @@ def verdict(methods):
     return "; ".join(parts)
 
 
-def method_table(name, title):
-    j = load(name)
+def method_table(out_dir, name, title):
+    j = load(out_dir, name)
     lines = ["#### %s (`%s`, %d validation frames in %d scenes)" %
              (title, j["task"], j["frames"], j.get("groups", 0)), "",
              "| method | " + " | ".join(h for _, h, _ in METRICS) + " |",
@@ -103,7 +102,7 @@ def method_table(name, title):
     return lines
 
 
-def training_line(run):
+def training_line(out_dir, run):
     path = os.path.join(out_dir, "runs", run, "metrics.jsonl")
     epochs = [json.loads(l) for l in open(path) if '"type": "epoch"' in l or '"type":"epoch"' in l]
     if not epochs:
@@ -114,37 +113,6 @@ def training_line(run):
     secs = sum(e.get("seconds", 0.0) for e in epochs)
     return "| %s | %d | %.4g | %.4g | %.0f |" % (run, len(epochs), last.get("train_loss", float("nan")), best, secs)
 
-
-out = ["### Training runs", "",
-       "| run | epochs | last train loss | best val loss | train time (s) |", "|---|---|---|---|---|"]
-RUNS = ["superres", "superres_rd", "superres_cell", "sparse", "sparse_rd", "sparse_cell", "missing"]
-RUNS = [r for r in RUNS if os.path.isdir(os.path.join(out_dir, "runs", r))]
-for run in RUNS:
-    out.append(training_line(run))
-out += ["", "Validation losses are each run's own loss, so they are not comparable across loss settings.", ""]
-
-out += ["### Tasks (full loss L_rd + L_bf, validation split)", ""]
-out += method_table("superres", "Super-resolution 4 -> 16")
-out += method_table("sparse", "Sparse 4 -> 16")
-out += method_table("missing", "Random missing, 1..%d channels per frame" % max_missing)
-
-out += ["### Random missing: metrics against the number missing (validation split)", ""]
-for key, head, fmt in METRICS:
-    first = load("missing_k1")["methods"]
-    cols = ["model"] + baselines(first) + ([REFERENCE] if REFERENCE in first else [])
-    out += ["#### %s" % head, "", "| missing | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
-    for k in range(1, max_missing + 1):
-        v = load("missing_k%d" % k)["methods"]
-        out.append("| %d | " % k + " | ".join(cell(key, fmt, v[m]) for m in cols) + " |")
-    out.append("")
-wins = []
-for k in range(1, max_missing + 1):
-    v = load("missing_k%d" % k)["methods"]
-    ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"]
-             for b in competitors(v))
-    wins.append("%d: %s" % (k, "yes" if ok else "no"))
-out += ["Model beats every competitor in both BF L1 (paper reading) and BF PSNR, per number missing: " +
-        ", ".join(wins), ""]
 
 def direction(a, b, key, fmt):
     """How run b's model compares with run a's in one figure, with whether their 95 % intervals overlap."""
@@ -161,24 +129,71 @@ def direction(a, b, key, fmt):
     return "%s (%s -> %s; %s)" % ("better" if better else "worse", fmt % va, fmt % vb, sep)
 
 
+RUNS = ["superres", "superres_rd", "superres_cell", "sparse", "sparse_rd", "sparse_cell", "missing"]  # run.sh's
 ABLATIONS = [("_rd", "L_rd only", "", "L_rd + L_bf"), ("_cell", "cell energy", "", "map energy")]
-out += ["### Loss ablation (Table 1 rows, validation split)", "",
-        "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]
-for task in ["superres", "sparse"]:
-    for run, loss in [(task + "_rd", "L_rd only"), (task + "_cell", "L_rd + L_bf, cell energy"),
-                      (task, "L_rd + L_bf" + (", map energy" if task + "_cell" in RUNS else ""))]:
-        if run not in RUNS:
-            continue
-        v = load(run)["methods"]["model"]
-        out.append("| %s | %s | " % (task, loss) + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
-out += ["", "Direction of each change (from the first setting to the second, model rows):", ""]
-for task in ["superres", "sparse"]:
-    for a_sfx, a_name, b_sfx, b_name in ABLATIONS:
-        if task + a_sfx not in RUNS:
-            continue
-        a, b = load(task + a_sfx)["methods"]["model"], load(task + b_sfx)["methods"]["model"]
-        out.append("- %s, %s -> %s: " % (task, a_name, b_name) + "; ".join(
-            "%s %s" % (head, direction(a, b, key, fmt)) for key, head, fmt in METRICS
-            if key in ("bf_l1", "signal_bf_l1", "bf_psnr_db")))
-out.append("")
-print("\n".join(out))
+
+
+def report(out_dir, max_missing):
+    """Every table of bench/paper's results.md, as lines."""
+    out = ["### Training runs", "",
+           "| run | epochs | last train loss | best val loss | train time (s) |", "|---|---|---|---|---|"]
+    runs = [r for r in RUNS if os.path.isdir(os.path.join(out_dir, "runs", r))]
+    for run in runs:
+        out.append(training_line(out_dir, run))
+    out += ["", "Validation losses are each run's own loss, so they are not comparable across loss settings.", ""]
+
+    out += ["### Tasks (full loss L_rd + L_bf, validation split)", ""]
+    out += method_table(out_dir, "superres", "Super-resolution 4 -> 16")
+    out += method_table(out_dir, "sparse", "Sparse 4 -> 16")
+    out += method_table(out_dir, "missing", "Random missing, 1..%d channels per frame" % max_missing)
+
+    out += ["### Random missing: metrics against the number missing (validation split)", ""]
+    for key, head, fmt in METRICS:
+        first = load(out_dir, "missing_k1")["methods"]
+        cols = ["model"] + baselines(first) + ([REFERENCE] if REFERENCE in first else [])
+        out += ["#### %s" % head, "", "| missing | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
+        for k in range(1, max_missing + 1):
+            v = load(out_dir, "missing_k%d" % k)["methods"]
+            out.append("| %d | " % k + " | ".join(cell(key, fmt, v[m]) for m in cols) + " |")
+        out.append("")
+    wins = []
+    for k in range(1, max_missing + 1):
+        v = load(out_dir, "missing_k%d" % k)["methods"]
+        ok = all(v["model"]["bf_l1"] < v[b]["bf_l1"] and v["model"]["bf_psnr_db"] > v[b]["bf_psnr_db"]
+                 for b in competitors(v))
+        wins.append("%d: %s" % (k, "yes" if ok else "no"))
+    out += ["Model beats every competitor in both BF L1 (paper reading) and BF PSNR, per number missing: " +
+            ", ".join(wins), ""]
+
+    out += ["### Loss ablation (Table 1 rows, validation split)", "",
+            "| task | loss | " + " | ".join(h for _, h, _ in METRICS) + " |", "|---" * (len(METRICS) + 2) + "|"]
+    for task in ["superres", "sparse"]:
+        for run, loss in [(task + "_rd", "L_rd only"), (task + "_cell", "L_rd + L_bf, cell energy"),
+                          (task, "L_rd + L_bf" + (", map energy" if task + "_cell" in runs else ""))]:
+            if run not in runs:
+                continue
+            v = load(out_dir, run)["methods"]["model"]
+            out.append("| %s | %s | " % (task, loss) + " | ".join(cell(k, fmt, v) for k, _, fmt in METRICS) + " |")
+    out += ["", "Direction of each change (from the first setting to the second, model rows):", ""]
+    for task in ["superres", "sparse"]:
+        for a_sfx, a_name, b_sfx, b_name in ABLATIONS:
+            if task + a_sfx not in runs:
+                continue
+            a, b = load(out_dir, task + a_sfx)["methods"]["model"], load(out_dir, task + b_sfx)["methods"]["model"]
+            out.append("- %s, %s -> %s: " % (task, a_name, b_name) + "; ".join(
+                "%s %s" % (head, direction(a, b, key, fmt)) for key, head, fmt in METRICS
+                if key in ("bf_l1", "signal_bf_l1", "bf_psnr_db")))
+    out.append("")
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description="bench/paper's tables (Markdown, stdout).")
+    parser.add_argument("out_dir", help="bench/paper's output directory (eval/, runs/)")
+    parser.add_argument("max_missing", type=int, help="largest number of missing channels evaluated")
+    a = parser.parse_args()
+    print("\n".join(report(a.out_dir, a.max_missing)))
+
+
+if __name__ == "__main__":
+    main()
