@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Which part of the training-like condition costs a super-resolution model its two-target resolution
 # (docs/results.md, "Resolution: the training-like condition, one factor at a time"). `r2s2 resolution` (100
-# trials, 30 dB, sweep 1-70 deg) on the ideal condition and on the training-like one with its three factors
+# trials, 30 dB, sweep 0.5-70 deg) on the ideal condition and on the training-like one with its three factors
 # (second target 6 dB weaker, a velocity anywhere in the unambiguous band, the dataset's device errors)
 # switched on one at a time and all together. Prints a Markdown table and, with DOCS=1 (default), writes it
 # into docs/results.md between its bench/models[resolution] markers.
@@ -63,11 +63,14 @@ def row(label, cond):
         v = cond["methods"][key]["min_separation_deg"]
         cells.append("not resolved" if v is None or v < 0 else "%.1f" % v)
     return "| %s | %s |" % (label, " | ".join(cells))
+ideal_run = json.load(open(os.path.join(out, "ideal", "resolution.json")))
+search = ideal_run["search"]
 lines = ["Measured with `bash bench/models/resolution.sh` (model `%s`, device errors of `%s`, seed %s): the "
-         "smallest separation in deg resolved in 90 %% of 100 trials at 30 dB, sweep 1-70 deg." %
-         (model_name, os.path.relpath(data), seed), "",
+         "smallest separation in deg resolved in %g %% of %d trials at %g dB, sweep %g-%g deg." %
+         (model_name, os.path.relpath(data), seed, 100 * ideal_run["required_probability"], ideal_run["trials"],
+          ideal_run["snr_db"][0], search["min_separation_deg"], search["max_separation_deg"]), "",
          "| condition | " + " | ".join(h for _, h in METHODS) + " |", "|---" * (len(METHODS) + 1) + "|"]
-ideal = json.load(open(os.path.join(out, "ideal", "resolution.json")))["conditions"]["ideal"]
+ideal = ideal_run["conditions"]["ideal"]
 lines.append(row("ideal (equal powers, zero Doppler, no device errors)", ideal))
 for v in variants.splitlines():
     name, label = v.split("|")[:2]

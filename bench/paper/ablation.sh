@@ -7,9 +7,9 @@
 #
 # Usage: bash bench/paper/ablation.sh [BUILD_DIR] [OUT_DIR]
 #   BUILD_DIR  holds tools/r2s2 (default build); OUT_DIR default BUILD_DIR/bench-ablation
-# Environment: RECIPE (default local: configs/train/RECIPE.json; its curriculum_pairs row is then exactly
-#   configs/train/local-curriculum.json), TASK (default superres), THREADS (default 2),
-#   DOCS (default 1). Finished variants are reused on a rerun; the dataset is bench/paper's (made here with
+# Environment: RECIPE (default local: configs/train/RECIPE.json; its curriculum_pairs row is then
+#   configs/train/local-curriculum.json with local's 10 dataset epochs instead of 20), TASK (default superres),
+#   THREADS (default 2), DOCS (default 1). Finished variants are reused on a rerun; the dataset is bench/paper's (made here with
 #   its command when absent).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
@@ -37,7 +37,8 @@ no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"
 curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
 curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}
 curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = r["curriculum"]
-curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], max_clusters=28)'
+curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], max_clusters=28)
+curriculum_weak12|+ curriculum_pairs with the second wave of each pair up to 12 dB weaker instead of 6 (pair_weaker_db_max 12)|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], pair_weaker_db_max=12.0)'
 
 while IFS='|' read -r name what edit; do
   run="$OUT/$name"

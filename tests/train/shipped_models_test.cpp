@@ -32,8 +32,8 @@ namespace fs = std::filesystem;
 // Relative error |y_completed - y_full| / |y_full| over the completed channels at the wave's peak cell.
 // The untrained control scores exactly 1: its output layer starts at zero, so it is zero-fill. The shipped
 // models, trained on scenes where a cell rarely holds one clean wave, complete a clean one conservatively:
-// measured 0.11-0.77 over -30..30 deg (superres 0.22-0.77, worst at broadside; missing 0.11-0.33; sparse at
-// broadside 0.67). 0.8 keeps that with a margin the deterministic test (fixed seeds) does not need, and fails
+// measured 0.10-0.73 over -30..30 deg (superres 0.19-0.73, worst at broadside; missing 0.10-0.31; sparse at
+// broadside 0.59). 0.8 keeps that with a margin the deterministic test (fixed seeds) does not need, and fails
 // any model that is not better than zero-fill by a fifth.
 constexpr double kCompletionTolerance = 0.8;
 constexpr double kAngleToleranceDeg = 1.6;
@@ -161,18 +161,15 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
   int checked = 0;
   for (const auto& m : shipped_models()) {
     SCOPED_TRACE(m.name);
-    // Not checked: the awr1843-usrr models, fine-tuned on the uncalibrated road recording (fitted channel
-    // gains span 16 dB and phases 120 deg). Retrained with the analytic curriculum (2026-12-21), on a clean
-    // plane wave with the fitted errors they complete to a relative error of 0.42-1.03 (superres, -30..30
-    // deg) and 1.22 (sparse, broadside), and their beams peak up to 7.7 deg off (superres at +-17 deg and
-    // inside) or on a lobe (+-30 deg), where the untrained control peaks within 0.05 deg. On the recording's
+    // Measured, not asserted: the awr1843-usrr models, fine-tuned on the uncalibrated road recording (fitted
+    // channel gains span 16 dB and phases 120 deg). Retrained with 20 dataset epochs (2026-12-21), on a clean
+    // plane wave with the fitted errors they complete to a relative error of 0.44-1.30 (superres, -30..30 deg)
+    // and 1.05 (sparse, broadside); the superres beam peaks 0.8-4.9 deg off from -17 to 17 deg and 2.3 deg off
+    // or on a lobe at -30 and +30 deg, where its untrained control peaks within 0.11 deg. On the recording's
     // held-out frames they do beat zero-fill (their cards); a clean plane wave is not what they learned.
-    // Recorded as not met in docs/training.md ("Shipped models").
-    if (m.radar_name != "paper-16ch") {
-      std::printf("%s: plane-wave check not applied (real-device fine-tuned model)\n", m.name.c_str());
-      continue;
-    }
-    ++checked;
+    // Recorded as not met in docs/training.md ("Shipped models"); the figures are printed here.
+    const bool real_device = m.radar_name != "paper-16ch";
+    if (!real_device) ++checked;
     const Reconstructor trained(m.checkpoint, 2);
     const std::string control_path = testing::TempDir() + "/untrained_" + m.name + ".pt";
     write_untrained_checkpoint(m.checkpoint, control_path, 12345);
@@ -189,6 +186,7 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
       const PlaneWaveResult u = complete_plane_wave(control, m, az);
       std::printf("%s az %.1f: trained error %.3f peak %.2f; untrained error %.3f peak %.2f\n", m.name.c_str(), az,
                   r.completion_error, r.peak_azimuth_deg, u.completion_error, u.peak_azimuth_deg);
+      if (real_device) continue;
       EXPECT_LT(r.completion_error, kCompletionTolerance);
       EXPECT_NEAR(r.peak_azimuth_deg, az, kAngleToleranceDeg);
       EXPECT_GT(u.completion_error, kCompletionTolerance) << "the untrained control passes: the check is too loose";
