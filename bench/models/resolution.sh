@@ -30,7 +30,7 @@ ZEROS=$(python3 -c 'import json, sys
 d = json.load(open(sys.argv[1])).get("provenance", {}).get("device", {}).get("channel_gains_db")
 sys.exit("%s: no provenance.device.channel_gains_db" % sys.argv[1]) if not d else print(",".join(["0"] * len(d)))' \
         "$DATA/manifest.json")
-# The velocity cannot be exactly zero in the training-like condition; 1e-4 of v_max is a hundredth of a
+# The velocity cannot be exactly zero in the training-like condition; 1e-4 of v_max is well under a hundredth of a
 # Doppler bin, so the targets sit on the zero-Doppler bin as in the ideal condition.
 STILL=1e-4
 
