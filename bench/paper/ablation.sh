@@ -25,7 +25,7 @@ DATA="$BUILD_DIR/bench-paper-small/data"
 mkdir -p "$OUT"
 [ -f "$DATA/manifest.json" ] || DATA_ONLY=1 bash "$ROOT/bench/paper/run.sh" "$BUILD_DIR" small
 
-# name | what changes | Python edit of the recipe dict c
+# name | what changes | Python edit of the recipe dict c (add_pairs_curriculum: below, in the config writer)
 VARIANTS='recipe|the recipe itself (configs/train/RECIPE.json)|pass
 map_energy|+ energy terms, map reading (rd_energy = bf_energy = 1)|c["loss"]["rd_energy"] = c["loss"]["bf_energy"] = 1.0; c["loss"]["energy"] = "map"
 cell_energy|+ energy terms, cell reading (rd_energy = bf_energy = 1)|c["loss"]["rd_energy"] = c["loss"]["bf_energy"] = 1.0; c["loss"]["energy"] = "cell"
@@ -36,10 +36,10 @@ whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"]
 no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0
 curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
 curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}
-curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = r["curriculum"]
-curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], max_clusters=28)
-curriculum_weak12|+ curriculum_pairs with the second wave of each pair up to 12 dB weaker instead of 6 (pair_weaker_db_max 12)|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], pair_weaker_db_max=12.0)
-curriculum_weak12_pairs75|+ curriculum_weak12 with 3 of 4 locations close pairs instead of half (pair_fraction 0.75)|r = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json"))); c["epochs"] = c["epochs"] + r["curriculum"]["epochs"]; c["curriculum"] = dict(r["curriculum"], pair_weaker_db_max=12.0, pair_fraction=0.75)'
+curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|add_pairs_curriculum()
+curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|add_pairs_curriculum(max_clusters=28)
+curriculum_weak12|+ curriculum_pairs with the second wave of each pair up to 12 dB weaker instead of 6 (pair_weaker_db_max 12)|add_pairs_curriculum(pair_weaker_db_max=12.0)
+curriculum_weak12_pairs75|+ curriculum_weak12 with 3 of 4 locations close pairs instead of half (pair_fraction 0.75)|add_pairs_curriculum(pair_weaker_db_max=12.0, pair_fraction=0.75)'
 
 while IFS='|' read -r name what edit; do
   run="$OUT/$name"
@@ -51,6 +51,15 @@ import json, os, sys
 src, dst, task, edit = sys.argv[1:]
 c = json.load(open(src))
 c["task"]["name"] = task
+
+
+def add_pairs_curriculum(**changes):
+    """Puts configs/train/local-curriculum.json's curriculum (with `changes`) before the recipe's epochs."""
+    pairs = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json")))["curriculum"]
+    c["epochs"] += pairs["epochs"]
+    c["curriculum"] = dict(pairs, **changes)
+
+
 exec(edit)
 json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
 PY
