@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -259,6 +261,42 @@ TEST_F(CurriculumTest, ConfigIsStrictAndWrittenOnlyWhenOn) {
       EXPECT_NE(std::string(e.what()).find("cfg.json"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST_F(CurriculumTest, DeviceFromGivesTheAnalyticFramesAnotherDatasetsErrors) {
+  // A second dataset, the same frames' spec, with device errors in its manifest (as a fitted simulation has).
+  test::TinyDatasetSpec spec;
+  spec.train_frames = 4;
+  spec.val_frames = 2;
+  nlohmann::json gains = nlohmann::json::array(), phases = nlohmann::json::array();
+  for (int ch = 0; ch < radar_.num_virtual_channels(); ++ch) gains.push_back(1.5 * (ch % 3) - 1.5), phases.push_back(20.0 * ch - 60.0);
+  spec.provenance_json = nlohmann::json{{"kind", "analytic-test"},
+                                        {"device", {{"channel_gains_db", gains}, {"channel_phases_deg", phases}}}}.dump();
+  const std::string faulty = test::write_tiny_dataset(test::temp_dir("curriculum_faulty"), radar_, spec);
+  TrainConfig c = test::tiny_train_config(5, 1);
+  c.curriculum.epochs = 1;  // every training sample analytic, so the datasets' own frames do not enter the loss
+  auto first_epoch_loss = [&](const std::string& data, const std::string& device_from, const std::string& name) {
+    TrainOptions o;
+    o.dataset_dir = data;
+    o.out_dir = test::temp_dir(name);
+    o.config = c;
+    o.config.curriculum.device_from = device_from;
+    o.quiet = true;
+    return train_model(o).epochs.at(0).train_loss;
+  };
+  const double borrowed = first_epoch_loss(dir_, faulty, "dev_from");
+  EXPECT_EQ(borrowed, first_epoch_loss(faulty, "", "dev_own"));     // the same errors as training on that dataset
+  EXPECT_NE(borrowed, first_epoch_loss(dir_, "", "dev_ideal"));     // and not the training dataset's (none)
+  try {
+    first_epoch_loss(dir_, dir_ + "/no_such_dataset", "dev_missing");
+    ADD_FAILURE() << "a device_from without a manifest was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_dataset/manifest.json"), std::string::npos) << e.what();
+  }
+  const TrainConfig rt = train_config_from_json(R"({"curriculum": {"mix_fraction": 0.5, "device_from": "sim"}})", "t");
+  EXPECT_EQ(rt.curriculum.device_from, "sim");
+  EXPECT_EQ(train_config_to_json(train_config_from_json(train_config_to_json(rt), "rt")), train_config_to_json(rt));
+  EXPECT_THROW(train_config_from_json(R"({"curriculum": {"epochs": 1, "device_errors": false, "device_from": "sim"}})", "t"), Error);
 }
 
 TEST_F(CurriculumTest, CropSizedFramesAreOneCropOfTheSameArray) {

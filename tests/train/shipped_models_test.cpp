@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -48,7 +49,9 @@ struct ShippedModel {
 
 std::vector<ShippedModel> shipped_models() {
   std::vector<ShippedModel> out;
-  const fs::path dir = fs::path(R2S2_SOURCE_DIR) / "models";
+  // R2S2_MODELS_DIR checks a directory of candidate models and cards laid out like models/.
+  const char* override_dir = std::getenv("R2S2_MODELS_DIR");
+  const fs::path dir = override_dir && *override_dir ? fs::path(override_dir) : fs::path(R2S2_SOURCE_DIR) / "models";
   if (!fs::is_directory(dir)) return out;
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().extension() != ".json") continue;

@@ -52,6 +52,7 @@ struct TinyDatasetSpec {
   int targets_per_frame = 2;
   double noise_power = 1e-4;  // per ADC sample; targets have amplitude ~1
   unsigned seed = 7;
+  std::string provenance_json = R"({"kind": "analytic-test"})";  // the manifest's provenance
 };
 
 // Frames 0..train-1 are train, then val. Each frame holds random point targets inside the unambiguous
@@ -61,7 +62,7 @@ inline std::string write_tiny_dataset(const std::string& dir, const RadarConfig&
   std::uniform_real_distribution<double> u(0.0, 1.0);
   DatasetManifest m;
   m.radar = radar;
-  m.provenance_json = R"({"kind": "analytic-test"})";
+  m.provenance_json = spec.provenance_json;
   std::filesystem::create_directories(dir + "/frames");
   const int total = spec.train_frames + spec.val_frames;
   for (int i = 0; i < total; ++i) {

@@ -221,6 +221,7 @@ void read_curriculum(ObjectReader r, CurriculumConfig& c) {
   c.weaker_db_max = r.get_or<double>("weaker_db_max", c.weaker_db_max);
   c.max_azimuth_deg = r.get_or<double>("max_azimuth_deg", c.max_azimuth_deg);
   c.device_errors = r.get_or<bool>("device_errors", c.device_errors);
+  c.device_from = r.get_or<std::string>("device_from", c.device_from);
   c.pair_fraction = r.get_or<double>("pair_fraction", c.pair_fraction);
   c.pair_min_separation_deg = r.get_or<double>("pair_min_separation_deg", c.pair_min_separation_deg);
   c.pair_max_separation_deg = r.get_or<double>("pair_max_separation_deg", c.pair_max_separation_deg);
@@ -246,6 +247,7 @@ void read_curriculum(ObjectReader r, CurriculumConfig& c) {
   if (!(c.mix_fraction >= 0 && c.mix_fraction <= 1)) r.fail("mix_fraction", "must be in [0, 1]");
   if (c.region_range_bins < 0) r.fail("region_range_bins", "must be >= 0 (0 = the whole map)");
   if (c.region_doppler_bins < 0) r.fail("region_doppler_bins", "must be >= 0 (0 = the whole map)");
+  if (!c.device_from.empty() && !c.device_errors) r.fail("device_from", "needs device_errors true");
   r.finish();
 }
 
@@ -359,6 +361,7 @@ std::string train_config_to_json(const TrainConfig& c) {
     if (k.restart_lr) j["curriculum"]["restart_lr"] = true;
     if (k.region_range_bins > 0) j["curriculum"]["region_range_bins"] = k.region_range_bins;
     if (k.region_doppler_bins > 0) j["curriculum"]["region_doppler_bins"] = k.region_doppler_bins;
+    if (!k.device_from.empty()) j["curriculum"]["device_from"] = k.device_from;
   }
   return j.dump(2) + "\n";
 }

@@ -381,10 +381,12 @@ std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const 
     analytic->radar = std::make_shared<const RadarConfig>(crop_sized_radar(radar, range_bins, doppler_bins));
     analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, range_doppler_options(cfg.data));
   }
-  if (cfg.curriculum.device_errors) analytic->device = load_device_errors(dataset_dir, radar);
+  if (cfg.curriculum.device_errors)
+    analytic->device = load_device_errors(cfg.curriculum.device_from.empty() ? dataset_dir : cfg.curriculum.device_from, radar);
   if (!talk) return analytic;
   const CurriculumConfig& c = cfg.curriculum;
-  std::cerr << "  curriculum: epochs 1-" << c.epochs << " on analytic frames (1-" << c.max_clusters << " cells of 1-"
+  std::cerr << "  curriculum: " << (c.epochs > 0 ? "epochs 1-" + std::to_string(c.epochs) : std::string("no epochs"))
+            << " on analytic frames (1-" << c.max_clusters << " cells of 1-"
             << c.max_waves << " plane waves, SNR " << c.snr_db_min << "-" << c.snr_db_max << " dB";
   if (c.pair_fraction > 0)
     std::cerr << "; close pairs at " << c.pair_fraction << " of the cells, " << c.pair_min_separation_deg << "-"

@@ -139,6 +139,10 @@ struct CurriculumConfig {
   double weaker_db_max = 20.0;  // dB, every other wave is uniformly 0..this below the strongest; default 20
   double max_azimuth_deg = 0.0; // deg, azimuths uniform in +- this; 0 = half the antenna's azimuth FOV
   bool device_errors = true;    // apply the dataset's provenance.device errors (none recorded = ideal); default on
+  // Dataset directory whose manifest's provenance.device errors the analytic frames carry instead of the
+  // training dataset's; for fine-tuning on a real recording (no errors recorded) with the errors fitted to
+  // it in simulation. Empty (default) = the training dataset.
+  std::string device_from;
   // Close pairs, the case angular super-resolution is about (two comparable waves a fraction of the input
   // aperture's beamwidth apart), are rare among uniformly drawn waves; these keys make them common.
   double pair_fraction = 0.0;              // probability that a location holds one close pair instead of
