@@ -13,6 +13,7 @@ void add_transfer(CLI::App& app) {
   struct Args {
     std::string sim, real_train, real_test, task = "superres", out, config, budgets = "all";
     int epochs = 0, finetune_epochs = 0, input_count = 4, eval_frames = 0, diagnostics_frames = 8, threads = 0;
+    double finetune_mix = 0;
     bool budget_real_only = false;
   };
   auto a = std::make_shared<Args>();
@@ -28,8 +29,12 @@ void add_transfer(CLI::App& app) {
   cmd->add_option("--budgets", a->budgets, "Real training-frame budgets for fine-tuning, e.g. 5,10,25,all")->capture_default_str();
   cmd->add_option("--config", a->config, "Base training config JSON (task keys are overwritten)")->check(CLI::ExistingFile);
   cmd->add_option("--epochs", a->epochs, "Override the config's epochs of the sim run (its analytic curriculum epochs included)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--finetune-epochs", a->finetune_epochs, "Epochs of fine-tuning and real-only runs, which have no curriculum (0 = the sim run's dataset epochs)")
+  cmd->add_option("--finetune-epochs", a->finetune_epochs, "Epochs of fine-tuning and real-only runs, which have no analytic epochs (0 = the sim run's dataset epochs)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--finetune-mix", a->finetune_mix,
+                  "Share of fine-tuning samples that are analytic plane waves with the sim dataset's device errors (0 = none)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--input-count", a->input_count, "Channels the model sees")->capture_default_str();
   cmd->add_flag("--real-only-at-all-budgets", a->budget_real_only, "Train a real-only model at every budget (default: only 'all')");
   cmd->add_option("--eval-frames", a->eval_frames, "Score at most this many frames per split (0 = all)")->capture_default_str();
@@ -49,6 +54,7 @@ void add_transfer(CLI::App& app) {
     if (!a->config.empty()) o.config = train::load_train_config(a->config);
     if (a->epochs > 0) o.config.epochs = a->epochs;
     o.finetune_epochs = a->finetune_epochs;
+    o.finetune_mix_fraction = a->finetune_mix;
     o.eval_max_frames = a->eval_frames;
     o.diagnostics_frames = a->diagnostics_frames;
     o.threads = a->threads;

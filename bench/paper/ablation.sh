@@ -7,8 +7,9 @@
 #
 # Usage: bash bench/paper/ablation.sh [BUILD_DIR] [OUT_DIR]
 #   BUILD_DIR  holds tools/r2s2 (default build); OUT_DIR default BUILD_DIR/bench-ablation
-# Environment: RECIPE (default local: configs/train/RECIPE.json; its curriculum_pairs row is then
-#   configs/train/local-curriculum.json with local's 10 dataset epochs instead of 20), TASK (default superres),
+# Environment: RECIPE (default local: configs/train/RECIPE.json; its curriculum_pairs row is then the first
+#   configs/train/local-curriculum.json, with local's 10 dataset epochs instead of 20, and its
+#   curriculum_weak12_pairs75 row today's file with those 10 epochs), TASK (default superres),
 #   THREADS (default 2), DOCS (default 1). Finished variants are reused on a rerun; the dataset is bench/paper's (made here with
 #   its command when absent).
 set -euo pipefail
@@ -36,7 +37,7 @@ whole_frames|no crops: whole frames, one per sample|c["data"]["crop_range_bins"]
 no_tv|no total-variation terms (rd_tv = bf_tv = 0)|c["loss"]["rd_tv"] = c["loss"]["bf_tv"] = 0.0
 curriculum|+ curriculum: 3 more epochs first, on analytic plane-wave frames (curriculum.epochs 3)|c["epochs"] += 3; c["curriculum"] = {"epochs": 3}
 curriculum_long|+ curriculum: 10 analytic epochs first, then the recipe (curriculum.epochs 10)|c["epochs"] += 10; c["curriculum"] = {"epochs": 10}
-curriculum_pairs|+ the curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs, then the 10 dataset epochs with the schedule restarted and half their samples analytic|add_pairs_curriculum()
+curriculum_pairs|+ the first curriculum of configs/train/local-curriculum.json: 200 crop-sized analytic epochs, half the locations close pairs (up to 6 dB apart), then the 10 dataset epochs with the schedule restarted and half their samples analytic|add_pairs_curriculum()
 curriculum_dense|+ curriculum_pairs with denser analytic frames: 1 to 28 locations per crop-sized frame instead of 1 to 6|add_pairs_curriculum(max_clusters=28)
 curriculum_weak12|+ curriculum_pairs with the second wave of each pair up to 12 dB weaker instead of 6 (pair_weaker_db_max 12)|add_pairs_curriculum(pair_weaker_db_max=12.0)
 curriculum_weak12_pairs75|+ curriculum_weak12 with 3 of 4 locations close pairs instead of half (pair_fraction 0.75)|add_pairs_curriculum(pair_weaker_db_max=12.0, pair_fraction=0.75)'
@@ -54,10 +55,15 @@ c["task"]["name"] = task
 
 
 def add_pairs_curriculum(**changes):
-    """Puts configs/train/local-curriculum.json's curriculum (with `changes`) before the recipe's epochs."""
+    """Puts the first pairs curriculum (configs/train/local-curriculum.json's, with its first pair settings:
+    half the locations pairs, the second wave up to the default 6 dB weaker), with `changes`, before the
+    recipe's epochs. The file has had the curriculum_weak12_pairs75 settings since commit 5ad6625."""
     pairs = json.load(open(os.path.join(os.path.dirname(src), "local-curriculum.json")))["curriculum"]
+    pairs.pop("pair_weaker_db_max", None)
+    pairs["pair_fraction"] = 0.5
+    pairs.update(changes)
     c["epochs"] += pairs["epochs"]
-    c["curriculum"] = dict(pairs, **changes)
+    c["curriculum"] = pairs
 
 
 exec(edit)

@@ -33,9 +33,11 @@ namespace fs = std::filesystem;
 // Relative error |y_completed - y_full| / |y_full| over the completed channels at the wave's peak cell.
 // The untrained control scores exactly 1: its output layer starts at zero, so it is zero-fill. The shipped
 // models, trained on scenes where a cell rarely holds one clean wave, complete a clean one conservatively:
-// measured 0.10-0.73 over -30..30 deg (superres 0.19-0.73, worst at broadside; missing 0.10-0.31; sparse at
-// broadside 0.59). 0.8 keeps that with a margin the deterministic test (fixed seeds) does not need, and fails
-// any model that is not better than zero-fill by a fifth.
+// measured 0.09-0.79 over -30..30 deg with the 12 dB, 3-of-4 pair curriculum (superres 0.21-0.79, worst at
+// broadside; missing 0.09-0.32; sparse at broadside 0.71; with the 6 dB pairs before it, superres 0.19-0.73).
+// 0.8 is the bound the test sets, not a fit to them: it fails any model that is not better than zero-fill by a
+// fifth. The test is deterministic (fixed seeds, fixed weights), so the superres model's 0.787 at broadside
+// does not come and go.
 constexpr double kCompletionTolerance = 0.8;
 constexpr double kAngleToleranceDeg = 1.6;
 constexpr double kWaveSnrDb = 40.0;  // per-channel SNR of the test wave in its range-Doppler cell
@@ -165,12 +167,13 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
   for (const auto& m : shipped_models()) {
     SCOPED_TRACE(m.name);
     // Measured, not asserted: the awr1843-usrr models, fine-tuned on the uncalibrated road recording (fitted
-    // channel gains span 16 dB and phases 120 deg). Retrained with 20 dataset epochs (2026-12-21), on a clean
-    // plane wave with the fitted errors they complete to a relative error of 0.44-1.30 (superres, -30..30 deg)
-    // and 1.05 (sparse, broadside); the superres beam peaks 0.8-4.9 deg off from -17 to 17 deg and 2.3 deg off
-    // or on a lobe at -30 and +30 deg, where its untrained control peaks within 0.11 deg. On the recording's
-    // held-out frames they do beat zero-fill (their cards); a clean plane wave is not what they learned.
-    // Recorded as not met in docs/training.md ("Shipped models"); the figures are printed here.
+    // channel gains span 16 dB and phases 120 deg). With the 12 dB, 3-of-4 pair curriculum (2026-12-21), on a
+    // clean plane wave with the fitted errors they complete to a relative error of 0.69-1.53 (superres,
+    // -30..30 deg) and 0.86 (sparse, broadside); the superres beam peaks 1.0-5.8 deg off from -17 to 17 deg,
+    // 3.7 deg off at -30 deg and on a lobe at +30 deg, where its untrained control peaks within 0.11 deg. On
+    // the recording's held-out frames they do beat zero-fill (their cards); a clean plane wave is not what
+    // they learned. Recorded as not met in docs/training.md ("Shipped models", with what mixing analytic
+    // frames into the fine-tune changes: bench/models/finetune_mix.sh); the figures are printed here.
     const bool real_device = m.radar_name != "paper-16ch";
     if (!real_device) ++checked;
     const Reconstructor trained(m.checkpoint, 2);

@@ -133,5 +133,31 @@ TEST(Transfer, TheCurriculumIsPartOfTheSimRunOnly) {
   }
 }
 
+TEST(Transfer, FineTuningMixesAnalyticFramesWithTheSimDevicesErrorsWhenAsked) {
+  TransferOptions o = tiny_transfer("transfer_mix", 4, 1, 2, 43, test::TinyDatasetSpec{}.noise_power);
+  o.task = TaskKind::SuperResolution;
+  o.config.epochs = 2;
+  o.config.curriculum.epochs = 1;
+  o.config.curriculum.pair_fraction = 0.5;
+  o.finetune_mix_fraction = 0.5;
+  o.diagnostics_frames = 0;
+  const TransferSummary s = run_transfer(o);
+  auto run_config = [&](const std::string& run) {
+    return train_config_from_json(read_text_file(o.out_dir + "/runs/" + run + "/config.json"), run);
+  };
+  const TrainConfig finetune = run_config("sim_finetuned_all");
+  EXPECT_TRUE(finetune.curriculum.on());
+  EXPECT_EQ(finetune.curriculum.epochs, 0);  // it starts from the sim run: no analytic epochs of its own
+  EXPECT_DOUBLE_EQ(finetune.curriculum.mix_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(finetune.curriculum.pair_fraction, 0.5);  // the sim run's analytic frames
+  EXPECT_EQ(finetune.curriculum.device_from, o.sim_dir);
+  EXPECT_FALSE(run_config("real_only_all").curriculum.on());  // real-only stays the arm without simulation
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(read_text_file(o.out_dir + "/transfer.json"))["finetune_mix_fraction"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(s.finetune_mix_fraction, 0.5);
+  TransferOptions bad = o;
+  bad.finetune_mix_fraction = 1.5;
+  EXPECT_THROW(run_transfer(bad), Error);
+}
+
 }  // namespace
 }  // namespace r2s2::train

@@ -344,6 +344,20 @@ TransferSummary run_transfer(const TransferOptions& o) {
   real_base.curriculum = CurriculumConfig{};
   real_base.epochs = o.finetune_epochs > 0 ? o.finetune_epochs : std::max(1, base.epochs - base.curriculum.epochs);
   real_base.validate();
+  // Fine-tuning may keep analytic plane waves among its samples, made with the device errors fitted to the
+  // recording in simulation (the recording itself records none).
+  TrainConfig finetune_base = real_base;
+  if (o.finetune_mix_fraction != 0) {
+    if (!(o.finetune_mix_fraction > 0 && o.finetune_mix_fraction <= 1))
+      throw Error("transfer: the fine-tuning mix fraction must be in (0, 1], got " + std::to_string(o.finetune_mix_fraction));
+    finetune_base.curriculum = base.curriculum;
+    finetune_base.curriculum.epochs = 0;
+    finetune_base.curriculum.restart_lr = false;
+    finetune_base.curriculum.mix_fraction = o.finetune_mix_fraction;
+    finetune_base.curriculum.device_errors = true;
+    finetune_base.curriculum.device_from = o.sim_dir;
+    finetune_base.validate();
+  }
 
   auto log = [&](const std::string& s) {
     if (!o.quiet) std::cerr << "transfer: " << s << "\n";
@@ -376,6 +390,7 @@ TransferSummary run_transfer(const TransferOptions& o) {
 
   TransferSummary s;
   s.task = task_name(o.task);
+  s.finetune_mix_fraction = o.finetune_mix_fraction;
   auto add_model_row = [&](const std::string& model, int budget, int frames, const std::string& run_name,
                            const std::string& ckpt) {
     TransferRow row;
@@ -418,7 +433,9 @@ TransferSummary run_transfer(const TransferOptions& o) {
       const TrainSummary r = run_training("real_only_" + tag, o.real_train_dir, cfg, "");
       add_model_row("real_only", budget, frames, "real_only_" + tag, r.best_path);
     }
-    const TrainSummary f = run_training("sim_finetuned_" + tag, o.real_train_dir, cfg, sim_run.best_path);
+    TrainConfig finetune = finetune_base;
+    finetune.data.max_train_frames = budget;
+    const TrainSummary f = run_training("sim_finetuned_" + tag, o.real_train_dir, finetune, sim_run.best_path);
     add_model_row("sim_finetuned", budget, frames, "sim_finetuned_" + tag, f.best_path);
   }
 
@@ -436,6 +453,7 @@ TransferSummary run_transfer(const TransferOptions& o) {
 std::string transfer_json(const TransferSummary& s) {
   nlohmann::ordered_json j;
   j["task"] = s.task;
+  j["finetune_mix_fraction"] = s.finetune_mix_fraction;
   j["real_test_frames"] = s.real_test_frames;
   j["sim_val_frames"] = s.sim_val_frames;
   j["real_test_groups"] = s.real_test_groups;
@@ -471,7 +489,11 @@ std::string transfer_markdown(const TransferSummary& s) {
     << "predicted power over the noise on noise-only cells (dB, -inf = silent); PSNR in dB (higher is better). "
     << "[lo, hi]: 95 % bootstrap interval over frame groups (" << s.bootstrap_resamples << " resamples, seed "
     << s.bootstrap_seed << "); none with a single group (one recording has no between-scene spread). "
-    << "`oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a competitor.\n";
+    << "`oracle_gated` (label on signal cells, zero elsewhere) is the headroom, not a competitor.";
+  if (s.finetune_mix_fraction > 0)
+    o << " Fine-tuning drew " << s.finetune_mix_fraction
+      << " of its samples as analytic plane-wave frames with the sim dataset's device errors.";
+  o << "\n";
   const auto& fields = method_metric_fields();
   for (const bool real : {true, false}) {
     o << "\n#### " << (real ? "Real test frames" : "Sim validation frames") << "\n\n| model | budget | real frames |";

@@ -29,6 +29,9 @@ struct TransferOptions {
                                // fine-tuning runs train on real frames alone.
   int finetune_epochs = 0;     // epochs of fine-tuning and real-only runs; 0 = config.epochs less its
                                // curriculum epochs
+  double finetune_mix_fraction = 0;  // fine-tuning runs only: this share of each epoch's samples are analytic
+                               // frames of config's curriculum (no analytic epochs), with the sim dataset's
+                               // device errors (curriculum.device_from); real-only stays real. Default 0 (off)
   int eval_max_frames = 0;     // score at most this many frames per split; 0 = all
   int diagnostics_frames = 8;  // frames per dataset for the domain-gap plots; 0 = no plots
   int threads = 0;             // 0 = all cores
@@ -45,6 +48,7 @@ struct TransferRow {
 
 struct TransferSummary {
   std::string task;
+  double finetune_mix_fraction = 0;  // TransferOptions::finetune_mix_fraction of the study
   int real_test_frames = 0, sim_val_frames = 0;
   int real_test_groups = 0, sim_val_groups = 0;  // frame groups (bootstrap units); a recording is one group
   int bootstrap_resamples = 0;       // of every row's confidence intervals (r2s2 eval's defaults)
