@@ -129,9 +129,5 @@ print("Measured with `bash bench/models/finetune_mix.sh` (seeds %s; intervals: 9
 PY
 cat "$OUT/table.md"
 if [ "$DOCS" = 1 ]; then
-  MARK="bench/models[finetune_mix]"
-  { echo "<!-- $MARK:begin (written by bench/models/finetune_mix.sh; do not edit by hand) -->"
-    cat "$OUT/table.md"
-    echo "<!-- $MARK:end -->"; } > "$OUT/docs.md"
-  python3 "$ROOT/bench/replace_block.py" "$ROOT/docs/training.md" "$OUT/docs.md" "<!-- $MARK:begin" "<!-- $MARK:end -->"
+  python3 "$ROOT/bench/replace_block.py" --mark "bench/models[finetune_mix]" --writer bench/models/finetune_mix.sh "$ROOT/docs/training.md" "$OUT/table.md"
 fi

@@ -80,9 +80,5 @@ print("\n".join(lines))
 PY
 cat "$OUT/table.md"
 if [ "$DOCS" = 1 ]; then
-  MARK="bench/models[resolution]"
-  { echo "<!-- $MARK:begin (written by bench/models/resolution.sh; do not edit by hand) -->"
-    cat "$OUT/table.md"
-    echo "<!-- $MARK:end -->"; } > "$OUT/docs.md"
-  python3 "$ROOT/bench/replace_block.py" "$ROOT/docs/results.md" "$OUT/docs.md" "<!-- $MARK:begin" "<!-- $MARK:end -->"
+  python3 "$ROOT/bench/replace_block.py" --mark "bench/models[resolution]" --writer bench/models/resolution.sh "$ROOT/docs/results.md" "$OUT/table.md"
 fi
