@@ -9,7 +9,8 @@
 #
 # Usage: bash bench/models/train.sh [BUILD_DIR]        (default build)
 # Environment: RECIPE (default local-curriculum: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
-#   FINETUNE_EPOCHS (default 10), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
+#   FINETUNE_EPOCHS (default 10), FINETUNE_MIX_SUPERRES and FINETUNE_MIX_SPARSE (awr1843 fine-tunes' analytic
+#   share, defaults 0 and 0.25), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
 #   names, space separated; default all five). Reruns skip finished runs. Needs the datasets of
 #   bench/paper/run.sh (small) and bench/transfer/run.sh; it makes them with those scripts' own commands when
 #   they are absent.
@@ -22,6 +23,11 @@ RECIPE=${RECIPE:-local-curriculum}
 CONFIG="$ROOT/configs/train/$RECIPE.json"
 THREADS=${THREADS:-2}
 FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-10}
+# Share of analytic frames in each awr1843 fine-tune (bench/models/finetune_mix.sh, docs/training.md "Shipped
+# models"): sparse 0.25 keeps its real figures and passes the plane-wave check; superres 0, since mixing costs
+# it BF PSNR on the recording and no fraction passes its angle check.
+FINETUNE_MIX_SUPERRES=${FINETUNE_MIX_SUPERRES:-0}
+FINETUNE_MIX_SPARSE=${FINETUNE_MIX_SPARSE:-0.25}
 WORK=${WORK:-$BUILD_DIR/models-train}
 MODELS=${MODELS:-"paper-16ch-superres paper-16ch-sparse paper-16ch-missing awr1843-usrr-superres awr1843-usrr-sparse"}
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
@@ -41,15 +47,23 @@ if [ "$needs_real" = 1 ] && [ ! -f "$TRANSFER/sim/manifest.json" ]; then
   exit 1
 fi
 
-# config NAME TASK [EPOCHS] [FINETUNE]: the recipe with the task (and epochs) set, in WORK/NAME.json. A
-# fine-tuning run (FINETUNE=1) drops the recipe's analytic curriculum: it starts from a pretrained model.
+# config NAME TASK [EPOCHS] [FINETUNE] [MIX]: the recipe with the task (and epochs) set, in WORK/NAME.json. A
+# fine-tuning run (FINETUNE=1) has no analytic epochs: it starts from a pretrained model. With MIX > 0 it keeps
+# the recipe's analytic frames as that share of its samples, with the fitted simulation's device errors
+# (curriculum.device_from); otherwise it trains on the dataset's frames alone.
 config() {
-  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" "${4:-0}" <<'PY'
+  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" "${4:-0}" "${5:-0}" "$TRANSFER/sim" <<'PY'
 import json, sys
-src, dst, task, epochs, finetune = sys.argv[1:]
+src, dst, task, epochs, finetune, mix, sim = sys.argv[1:]
 c = json.load(open(src))
 c["task"]["name"] = task
-if finetune == "1":
+if finetune == "1" and float(mix) > 0:
+    cur = c["curriculum"]
+    cur["epochs"] = 0
+    cur["mix_fraction"] = float(mix)
+    cur["device_from"] = sim
+    cur.pop("restart_lr", None)
+elif finetune == "1":
     c.pop("curriculum", None)
 if epochs:
     c["epochs"] = int(epochs)
@@ -57,12 +71,12 @@ json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
 PY
 }
 
-# train NAME DATA TASK [INIT] [EPOCHS]: one run into WORK/runs/NAME (skipped when finished before).
+# train NAME DATA TASK [INIT] [EPOCHS] [MIX]: one run into WORK/runs/NAME (skipped when finished before).
 train() {
-  local name=$1 data=$2 task=$3 init=${4:-} epochs=${5:-${EPOCHS:-}}
+  local name=$1 data=$2 task=$3 init=${4:-} epochs=${5:-${EPOCHS:-}} mix=${6:-0}
   [ -f "$WORK/runs/$name/done" ] && return 0
   rm -rf "$WORK/runs/$name"
-  config "$name" "$task" "$epochs" "$([ -n "$init" ] && echo 1 || echo 0)"
+  config "$name" "$task" "$epochs" "$([ -n "$init" ] && echo 1 || echo 0)" "$mix"
   local extra=()
   [ -n "$init" ] && extra=(--init "$init")
   run "$R2S2" train --data "$data" --task "$task" --config "$WORK/$name.json" --out "$WORK/runs/$name" \
@@ -96,7 +110,9 @@ for name in $MODELS; do
     awr1843-usrr-*)
       task=${name#awr1843-usrr-}
       train "$name-sim" "$TRANSFER/sim" "$task"
-      train "$name" "$TRANSFER/real_train" "$task" "$WORK/runs/$name-sim/best.pt" "$FINETUNE_EPOCHS"
+      mix=$FINETUNE_MIX_SUPERRES
+      [ "$task" = sparse ] && mix=$FINETUNE_MIX_SPARSE
+      train "$name" "$TRANSFER/real_train" "$task" "$WORK/runs/$name-sim/best.pt" "$FINETUNE_EPOCHS" "$mix"
       # Validated on the recording's held-out later frames (34..48), never seen in training.
       ship "$name" "$TRANSFER/real_test" all "RECIPE=$RECIPE MODELS=$name bash bench/models/train.sh" \
            "$WORK/runs/$name-sim" "$TRANSFER/sim"
