@@ -47,6 +47,8 @@ struct ShippedModel {
   // The channel errors of the data the model learned from (card "device"; per virtual channel): a model
   // fine-tuned on a real, uncalibrated array completes channels as that array measures them.
   std::vector<double> gains_db, phases_deg;
+  // The share of analytic plane waves in its last training run (card config.curriculum.mix_fraction).
+  double analytic_mix = 0;
 };
 
 std::vector<ShippedModel> shipped_models() {
@@ -64,6 +66,8 @@ std::vector<ShippedModel> shipped_models() {
     m.checkpoint = (dir / card.at("checkpoint").get<std::string>()).string();
     m.radar_name = card.at("radar").at("name").get<std::string>();
     m.task = card.at("task").get<std::string>();
+    if (card.contains("config") && card["config"].contains("curriculum"))
+      m.analytic_mix = card["config"]["curriculum"].value("mix_fraction", 0.0);
     if (card.contains("device")) {
       m.gains_db = card["device"].at("channel_gains_db").get<std::vector<double>>();
       m.phases_deg = card["device"].at("channel_phases_deg").get<std::vector<double>>();
@@ -166,16 +170,17 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
   int checked = 0;
   for (const auto& m : shipped_models()) {
     SCOPED_TRACE(m.name);
-    // Measured, not asserted: the awr1843-usrr models, fine-tuned on the uncalibrated road recording (fitted
-    // channel gains span 16 dB and phases 120 deg). With the 12 dB, 3-of-4 pair curriculum (2026-12-21), on a
-    // clean plane wave with the fitted errors they complete to a relative error of 0.69-1.53 (superres,
-    // -30..30 deg) and 0.86 (sparse, broadside); the superres beam peaks 1.0-5.8 deg off from -17 to 17 deg,
-    // 3.7 deg off at -30 deg and on a lobe at +30 deg, where its untrained control peaks within 0.11 deg. On
-    // the recording's held-out frames they do beat zero-fill (their cards); a clean plane wave is not what
-    // they learned. Recorded as not met in docs/training.md ("Shipped models", with what mixing analytic
-    // frames into the fine-tune changes: bench/models/finetune_mix.sh); the figures are printed here.
-    const bool real_device = m.radar_name != "paper-16ch";
-    if (!real_device) ++checked;
+    // A model fine-tuned on the uncalibrated road recording (fitted channel gains span 16 dB and phases 120 deg)
+    // on real frames alone is measured, not asserted: awr1843-usrr-superres. With the 12 dB, 3-of-4 pair
+    // curriculum (2026-12-21), on a clean plane wave with the fitted errors it completes to a relative error of
+    // 0.69-1.53 (-30..30 deg); its beam peaks 1.0-5.8 deg off from -17 to 17 deg, 3.7 deg off at -30 deg and on
+    // a lobe at +30 deg, where its untrained control peaks within 0.11 deg. On the recording's held-out frames
+    // it does beat zero-fill (its card); a clean plane wave is not what it learned. A fine-tune that kept
+    // analytic plane waves among its samples (awr1843-usrr-sparse: a quarter; bench/models/finetune_mix.sh)
+    // is asserted like the paper-16ch models: measured error 0.46, peak 0.99 deg off at broadside. Recorded in
+    // docs/training.md ("Shipped models"); the figures are printed here.
+    const bool asserted = m.radar_name == "paper-16ch" || m.analytic_mix > 0;
+    if (asserted) ++checked;
     const Reconstructor trained(m.checkpoint, 2);
     const std::string control_path = testing::TempDir() + "/untrained_" + m.name + ".pt";
     write_untrained_checkpoint(m.checkpoint, control_path, 12345);
@@ -192,14 +197,14 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
       const PlaneWaveResult u = complete_plane_wave(control, m, az);
       std::printf("%s az %.1f: trained error %.3f peak %.2f; untrained error %.3f peak %.2f\n", m.name.c_str(), az,
                   r.completion_error, r.peak_azimuth_deg, u.completion_error, u.peak_azimuth_deg);
-      if (real_device) continue;
+      if (!asserted) continue;
       EXPECT_LT(r.completion_error, kCompletionTolerance);
       EXPECT_NEAR(r.peak_azimuth_deg, az, kAngleToleranceDeg);
       EXPECT_GT(u.completion_error, kCompletionTolerance) << "the untrained control passes: the check is too loose";
     }
     fs::remove(control_path);
   }
-  EXPECT_GE(checked, 3) << "the paper-16ch superres, sparse and missing models";
+  EXPECT_GE(checked, 4) << "the paper-16ch superres, sparse and missing models and awr1843-usrr-sparse";
 }
 
 TEST(ShippedModels, ExportedModelCannotBeResumed) {
