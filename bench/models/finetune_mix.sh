@@ -66,20 +66,9 @@ for task in $TASKS; do
     for seed in $SEEDS; do
       dir="$OUT/$task-mix$mix-seed$seed"
       mkdir -p "$dir/models"
-      python3 - "$ROOT/configs/train/local-curriculum.json" "$dir/config.json" "$task" "$mix" "$seed" "$TRANSFER/sim" <<'PY'
-import json, sys
-src, dst, task, mix, seed, sim = sys.argv[1:]
-c = json.load(open(src))
-c["task"]["name"] = task
-c["epochs"] = 10          # bench/models/train.sh's FINETUNE_EPOCHS
-c["seed"] = int(seed)
-cur = c["curriculum"]
-cur["epochs"] = 0         # no analytic epochs: the run starts from the sim-pretrained model
-cur["mix_fraction"] = float(mix)
-cur["device_from"] = sim  # the recording records no device errors; its fitted simulation does
-cur.pop("restart_lr", None)
-json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
-PY
+      # bench/models/train.sh's fine-tune (FINETUNE_EPOCHS 10) with this fraction and seed.
+      python3 "$ROOT/bench/models/recipe_config.py" "$ROOT/configs/train/local-curriculum.json" "$dir/config.json" \
+          "$task" --epochs 10 --seed "$seed" --finetune --mix "$mix" --device-from "$TRANSFER/sim"
       if [ ! -f "$dir/done" ]; then
         rm -rf "$dir/run"
         "$R2S2" train --data "$TRANSFER/real_train" --task "$task" --config "$dir/config.json" --out "$dir/run" \

@@ -48,27 +48,13 @@ if [ "$needs_real" = 1 ] && [ ! -f "$TRANSFER/sim/manifest.json" ]; then
 fi
 
 # config NAME TASK [EPOCHS] [FINETUNE] [MIX]: the recipe with the task (and epochs) set, in WORK/NAME.json. A
-# fine-tuning run (FINETUNE=1) has no analytic epochs: it starts from a pretrained model. With MIX > 0 it keeps
-# the recipe's analytic frames as that share of its samples, with the fitted simulation's device errors
-# (curriculum.device_from); otherwise it trains on the dataset's frames alone.
+# fine-tuning run (FINETUNE=1) has no analytic epochs; MIX > 0 keeps that share of analytic frames, with the
+# fitted simulation's device errors (bench/models/recipe_config.py).
 config() {
-  python3 - "$CONFIG" "$WORK/$1.json" "$2" "${3:-}" "${4:-0}" "${5:-0}" "$TRANSFER/sim" <<'PY'
-import json, sys
-src, dst, task, epochs, finetune, mix, sim = sys.argv[1:]
-c = json.load(open(src))
-c["task"]["name"] = task
-if finetune == "1" and float(mix) > 0:
-    cur = c["curriculum"]
-    cur["epochs"] = 0
-    cur["mix_fraction"] = float(mix)
-    cur["device_from"] = sim
-    cur.pop("restart_lr", None)
-elif finetune == "1":
-    c.pop("curriculum", None)
-if epochs:
-    c["epochs"] = int(epochs)
-json.dump(c, open(dst, "w"), indent=2, sort_keys=True)
-PY
+  local extra=()
+  [ -n "${3:-}" ] && extra+=(--epochs "$3")
+  [ "${4:-0}" = 1 ] && extra+=(--finetune --mix "${5:-0}" --device-from "$TRANSFER/sim")
+  python3 "$ROOT/bench/models/recipe_config.py" "$CONFIG" "$WORK/$1.json" "$2" "${extra[@]}"
 }
 
 # train NAME DATA TASK [INIT] [EPOCHS] [MIX]: one run into WORK/runs/NAME (skipped when finished before).
