@@ -111,10 +111,13 @@ for p in "$OUT/$first"/diagnostics/*.png; do cp "$p" "$ROOT/docs/transfer/"; don
 import json, sys
 r = json.load(open(sys.argv[1]))
 keep = ["frames", "noise_sigma_counts", "noise_figure_db", "rms_counts", "peak_counts", "rms_dbfs", "clipped_fraction",
-        "leakage_amplitude_counts", "leakage_over_noise_db", "tx_rx_leakage_db", "channel_cells"]
+        "leakage_amplitude_counts", "leakage_over_noise_db", "tx_rx_leakage_db", "leakage_length_m",
+        "leakage_fit_residual", "channel_cells"]
 out = {k: (round(r[k], 3) if isinstance(r[k], float) else r[k]) for k in keep}
 out["channel_gains_db"] = [round(v, 2) for v in r["channel_gains_db"]]
 out["channel_phases_deg"] = [round(v, 1) for v in r["channel_phases_deg"]]
+out["leakage_gains_db"] = [round(v, 2) for v in r["leakage_gains_db"]]
+out["leakage_phases_deg"] = [round(v, 1) for v in r["leakage_phases_deg"]]
 print(json.dumps(out, indent=1))
 PY
   echo '```'

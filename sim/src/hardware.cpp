@@ -112,12 +112,16 @@ void check_hardware_inputs(const AdcCube& cube, const RadarConfig& radar, const 
       !(o.leakage_length_m >= 0) || !std::isfinite(o.tx_rx_leakage_db) || !std::isfinite(o.iq_gain_imbalance_db) ||
       !std::isfinite(o.iq_phase_imbalance_deg))
     throw Error("hardware: an impairment parameter is negative or not finite");
-  for (const auto* list : {&o.channel_gains_db, &o.channel_phases_deg}) {
+  const std::pair<const char*, const std::vector<double>*> lists[] = {{"channel_gains_db", &o.channel_gains_db},
+                                                                       {"channel_phases_deg", &o.channel_phases_deg},
+                                                                       {"leakage_gains_db", &o.leakage_gains_db},
+                                                                       {"leakage_phases_deg", &o.leakage_phases_deg}};
+  for (const auto& [key, list] : lists) {
     if (!list->empty() && list->size() != C)
-      throw Error("hardware: channel_gains_db/channel_phases_deg have " + std::to_string(list->size()) +
-                  " values but the radar '" + radar.name + "' has " + std::to_string(C) + " virtual channels");
+      throw Error(std::string("hardware: ") + key + " has " + std::to_string(list->size()) + " values but the radar '" +
+                  radar.name + "' has " + std::to_string(C) + " virtual channels");
     for (double v : *list)
-      if (!std::isfinite(v)) throw Error("hardware: channel_gains_db/channel_phases_deg hold a non-finite value");
+      if (!std::isfinite(v)) throw Error(std::string("hardware: ") + key + " holds a non-finite value");
   }
 }
 
@@ -216,9 +220,12 @@ void receiver_chain(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
         const double re = s * gd.next(), im = s * gd.next();
         dc = std::complex<double>(re, complex_sampling ? im : 0.0);
       }
-      // Each Tx-Rx pair couples with its own (fixed) phase.
+      // Each Tx-Rx pair couples with its own (fixed) gain and phase: measured, or equal gains and drawn phases.
       const double leak_phase =
-          kTwoPi * static_cast<double>(mix_seed(mix_seed(device_seed, ch), kLeakPhase) >> 11) / 9007199254740992.0;
+          o.leakage_phases_deg.empty()
+              ? kTwoPi * static_cast<double>(mix_seed(mix_seed(device_seed, ch), kLeakPhase) >> 11) / 9007199254740992.0
+              : o.leakage_phases_deg[ch] * deg;
+      const double leak_amp_ch = o.leakage_gains_db.empty() ? leak_amp : leak_amp * std::pow(10.0, o.leakage_gains_db[ch] / 20.0);
       Gaussian gn(frame_seed, ch, kThermal);
       const int slot = va[ch].tdm_slot;
       for (std::size_t l = 0; l < L; ++l) {
@@ -230,7 +237,7 @@ void receiver_chain(AdcCube& cube, const RadarConfig& radar, const HardwareOptio
           if (o.leakage) {
             const double tf = w.adc_start_time_s + static_cast<double>(n) / w.sample_rate_hz;
             const double cycles = w.start_frequency_hz * leak_tau + w.chirp_slope_hz_per_s * leak_tau * tf;
-            v += std::polar(leak_amp, kTwoPi * (cycles - std::floor(cycles)) + leak_phase);
+            v += std::polar(leak_amp_ch, kTwoPi * (cycles - std::floor(cycles)) + leak_phase);
           }
           if (pnrow) v *= std::polar(1.0, static_cast<double>(pnrow[n]));
           if (o.thermal_noise) {

@@ -139,6 +139,7 @@ FitSetup fit_setup(const RadarConfig& radar, const RangeDopplerOptions& rdo, con
 struct FrameStatistics {
   std::vector<std::vector<double>> floor_per_frame;  // per range bin: median cell power of each frame
   std::vector<std::vector<double>> near_power;       // per frame: per channel zero-Doppler power in the near bins
+  std::vector<cvec> near_sum;                        // per channel: zero-Doppler values over leakage_bins(), summed over frames
   std::vector<std::vector<cvec>> static_cells;       // per frame: the strongest static cells
   std::vector<std::vector<double>> static_scores;    // per frame: their power summed over channels
   double sum_sq = 0, peak = 0;                       // of the raw samples
@@ -168,13 +169,29 @@ void add_noise_floor(const RangeDopplerCube& rd, const FitSetup& fs, FrameStatis
   }
 }
 
+// Range bins of the leakage tone fit: the near bins and as many again beyond them (a coupling path longer than
+// the antenna spacing puts the tone a bin or two out); negative bins only where complex sampling has them.
+std::vector<int> leakage_bins(const FitSetup& fs) {
+  std::vector<int> k;
+  for (int b = fs.complex_sampling ? -fs.o->near_range_bins : 0; b <= 2 * fs.o->near_range_bins && b < fs.R; ++b) k.push_back(b);
+  return k;
+}
+
 void add_near_power(const RangeDopplerCube& rd, const FitSetup& fs, FrameStatistics& st) {
   const int R = fs.R;
+  const std::size_t d0 = static_cast<std::size_t>(fs.d0);
   std::vector<double> near(fs.C, 0.0);
   for (std::size_t c = 0; c < fs.C; ++c)
     for (int k = -(fs.o->near_range_bins - 1); k < fs.o->near_range_bins; ++k)
-      near[c] += std::norm(rd(c, static_cast<std::size_t>((k + R) % R), static_cast<std::size_t>(fs.d0)));
+      near[c] += std::norm(rd(c, static_cast<std::size_t>((k + R) % R), d0));
   st.near_power.push_back(near);
+  const std::vector<int> bins = leakage_bins(fs);
+  if (st.near_sum.empty()) st.near_sum.assign(fs.C, cvec(bins.size(), {0.0, 0.0}));
+  for (std::size_t c = 0; c < fs.C; ++c)
+    for (std::size_t i = 0; i < bins.size(); ++i) {
+      const cfloat v = rd(c, static_cast<std::size_t>((bins[i] + R) % R), d0);
+      st.near_sum[c][i] += std::complex<double>(v.real(), v.imag());
+    }
 }
 
 // Strongest static cells: local maxima over range of the zero-Doppler power summed over channels.
@@ -271,6 +288,69 @@ bool fit_leakage(const FrameStatistics& st, const FitSetup& fs, const RadarConfi
   return leakage;
 }
 
+// The leakage tone: one beat frequency (a fractional range bin beta) for every channel, each channel with its
+// own complex amplitude a_c. The frames' coherent zero-Doppler mean m_c(k) over leakage_bins() is fitted as
+// a_c H(beta, k), H the windowed range response of a static tone of unit amplitude; beta on a grid of
+// kLeakageBinStep, a_c by least squares.
+constexpr double kLeakageBinStep = 0.01;
+
+void fit_leakage_tone(const FrameStatistics& st, const FitSetup& fs, const RadarConfig& radar, const RangeDopplerOptions& rdo,
+                      HardwareFitSummary& s) {
+  const Waveform& w = radar.waveform;
+  const int N = w.samples_per_chirp;
+  const std::vector<float> win = make_window(rdo.range_window, N);
+  // A static tone lands in the zero-Doppler bin with the Doppler window's sum, L for a unit-mean window; real
+  // sampling keeps half a real tone's amplitude in its positive-frequency bin.
+  const double doppler_gain = static_cast<double>(w.chirp_loops_per_frame) * (fs.complex_sampling ? 1.0 : 0.5);
+  const std::vector<int> bins = leakage_bins(fs);
+  const double frames = static_cast<double>(st.near_power.size());
+  auto response = [&](double beta) {
+    cvec h(bins.size());
+    for (std::size_t i = 0; i < bins.size(); ++i) {
+      std::complex<double> acc(0, 0);
+      for (int n = 0; n < N; ++n) acc += static_cast<double>(win[static_cast<std::size_t>(n)]) * std::polar(1.0, kTwoPi * (beta - bins[i]) * n / N);
+      h[i] = acc * doppler_gain;
+    }
+    return h;
+  };
+  double energy = 0;
+  for (const auto& m : st.near_sum)
+    for (const auto& v : m) energy += std::norm(v / frames);
+  double best_residual = energy, best_beta = 0;
+  cvec best_a(fs.C);
+  const int steps = static_cast<int>(std::lround((fs.o->near_range_bins + 1) / kLeakageBinStep));
+  for (int step = 0; step <= steps; ++step) {
+    const double beta = step * kLeakageBinStep;
+    const cvec h = response(beta);
+    double hh = 0;
+    for (const auto& v : h) hh += std::norm(v);
+    double explained = 0;
+    cvec a(fs.C);
+    for (std::size_t c = 0; c < fs.C; ++c) {
+      std::complex<double> acc(0, 0);
+      for (std::size_t i = 0; i < bins.size(); ++i) acc += std::conj(h[i]) * st.near_sum[c][i] / frames;
+      a[c] = acc / hh;
+      explained += std::norm(acc) / hh;
+    }
+    if (energy - explained < best_residual) best_residual = energy - explained, best_beta = beta, best_a = a;
+  }
+  // Beat frequency beta fs / N = slope tau, tau = length / c.
+  s.leakage_length_m = best_beta * w.sample_rate_hz / N / w.chirp_slope_hz_per_s * kSpeedOfLight;
+  s.leakage_fit_residual = energy > 0 ? best_residual / energy : 0.0;
+  double mean_db = 0;
+  for (const auto& a : best_a) mean_db += 20 * std::log10(std::max(std::abs(a), 1e-30));
+  mean_db /= static_cast<double>(fs.C);
+  s.leakage_gains_db.clear();
+  s.leakage_phases_deg.clear();
+  for (const auto& a : best_a) {
+    s.leakage_gains_db.push_back(20 * std::log10(std::max(std::abs(a), 1e-30)) - mean_db);
+    s.leakage_phases_deg.push_back(std::arg(a / best_a[0]) * 180.0 / kPi);
+  }
+  // The level: the channels' geometric mean amplitude, in volts at the antenna port.
+  const double amplitude_v = std::pow(10.0, mean_db / 20.0) * fs.lsb / fs.gain;
+  s.tx_rx_leakage_db = 20 * std::log10(amplitude_v / leakage_amplitude_v(radar, 0.0));
+}
+
 // Channel errors from static cells well above the noise: gains relative to their mean in dB, phases to
 // channel 0.
 void fit_channel_errors(const FrameStatistics& st, const FitSetup& fs, const RadarConfig& radar, double cell_noise,
@@ -303,7 +383,12 @@ void set_fitted_options(HardwareFitSummary& s, bool leakage) {
   // A negative fitted figure (the device has more gain than the radar JSON says) cannot be expressed: 0 dB.
   h.noise_figure_db = std::max(0.0, s.noise_figure_db);
   h.leakage = leakage;
-  if (leakage) h.tx_rx_leakage_db = s.tx_rx_leakage_db;
+  if (leakage) {
+    h.tx_rx_leakage_db = s.tx_rx_leakage_db;
+    h.leakage_length_m = s.leakage_length_m;
+    h.leakage_gains_db = s.leakage_gains_db;
+    h.leakage_phases_deg = s.leakage_phases_deg;
+  }
   h.channel_errors = false;
   h.channel_gains_db = s.channel_gains_db;
   h.channel_phases_deg = s.channel_phases_deg;
@@ -332,6 +417,7 @@ HardwareFitSummary fit_hardware(const std::string& dataset_dir, const RadarConfi
   fit_levels(st, fs, s);
   const double cell_noise = 2 * sigma2 * fs.NL * fs.enbw_r * fs.enbw_d;
   const bool leakage = fit_leakage(st, fs, radar, cell_noise, s);
+  if (leakage) fit_leakage_tone(st, fs, radar, rdo, s);
   fit_channel_errors(st, fs, radar, cell_noise, s);
   set_fitted_options(s, leakage);
   return s;
@@ -350,6 +436,10 @@ std::string hardware_fit_report_json(const HardwareFitSummary& s) {
   j["leakage_amplitude_counts"] = s.leakage_amplitude_counts;
   j["leakage_over_noise_db"] = s.leakage_over_noise_db;
   j["tx_rx_leakage_db"] = s.tx_rx_leakage_db;
+  j["leakage_length_m"] = s.leakage_length_m;
+  j["leakage_gains_db"] = s.leakage_gains_db;
+  j["leakage_phases_deg"] = s.leakage_phases_deg;
+  j["leakage_fit_residual"] = s.leakage_fit_residual;
   j["channel_gains_db"] = s.channel_gains_db;
   j["channel_phases_deg"] = s.channel_phases_deg;
   j["channel_cells"] = s.channel_cells;

@@ -99,11 +99,15 @@ SimOptions sim_options_from_json(const std::string& text, const std::string& sou
     non_negative(r, "channel_phase_error_deg", h.channel_phase_error_deg);
     read(r, "channel_gains_db", h.channel_gains_db);
     read(r, "channel_phases_deg", h.channel_phases_deg);
-    for (const char* key : {"channel_gains_db", "channel_phases_deg"}) {
-      const auto& list = std::string(key) == "channel_gains_db" ? h.channel_gains_db : h.channel_phases_deg;
-      for (double v : list)
+    read(r, "leakage_gains_db", h.leakage_gains_db);
+    read(r, "leakage_phases_deg", h.leakage_phases_deg);
+    const std::pair<const char*, const std::vector<double>*> lists[] = {{"channel_gains_db", &h.channel_gains_db},
+                                                                         {"channel_phases_deg", &h.channel_phases_deg},
+                                                                         {"leakage_gains_db", &h.leakage_gains_db},
+                                                                         {"leakage_phases_deg", &h.leakage_phases_deg}};
+    for (const auto& [key, list] : lists)
+      for (double v : *list)
         if (!std::isfinite(v)) r.fail(key, "must hold finite numbers");
-    }
     r.finish();
   }
   read(top, "scene_hardware", o.scene_hardware);
@@ -159,6 +163,8 @@ std::string sim_options_to_json(const SimOptions& o) {
                    {"leakage", h.leakage},
                    {"tx_rx_leakage_db", h.tx_rx_leakage_db},
                    {"leakage_length_m", h.leakage_length_m},
+                   {"leakage_gains_db", h.leakage_gains_db},
+                   {"leakage_phases_deg", h.leakage_phases_deg},
                    {"channel_errors", h.channel_errors},
                    {"channel_gain_error_db", h.channel_gain_error_db},
                    {"channel_phase_error_deg", h.channel_phase_error_deg},

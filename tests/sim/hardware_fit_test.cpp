@@ -65,6 +65,31 @@ TEST(HardwareChannels, ExplicitGainsAndPhasesScaleEachChannel) {
   EXPECT_THROW(apply_hardware(out, radar, h, 1, 2), Error);
 }
 
+TEST(HardwareChannels, ExplicitLeakageGainsAndPhasesSetEachChannelsCouplingTone) {
+  const RadarConfig radar = load_radar_config(preset("awr1843-usrr"));
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  HardwareOptions h = ideal_receiver();
+  h.leakage = true;
+  h.leakage_gains_db = ramp(C, -3.0, 0.5);
+  h.leakage_phases_deg = ramp(C, 20.0, 31.0);
+  AdcCube out = empty_cube(radar);
+  apply_hardware(out, radar, h, 1, 2);
+  // Nothing but the tone: each channel's samples are the same tone times its own gain and phase, so every
+  // sample's ratio to channel 0's is that ratio exactly (float32 samples: a few ulps).
+  constexpr double kRelTol = 1e-5;
+  for (std::size_t c = 1; c < C; ++c) {
+    const std::complex<double> expected =
+        std::polar(std::pow(10.0, (h.leakage_gains_db[c] - h.leakage_gains_db[0]) / 20.0),
+                   (h.leakage_phases_deg[c] - h.leakage_phases_deg[0]) * kDeg);
+    for (std::size_t n : {0u, 100u, 511u}) {
+      const std::complex<double> ratio = std::complex<double>(out(c, 5, n)) / std::complex<double>(out(0, 5, n));
+      EXPECT_NEAR(std::abs(ratio / expected - 1.0), 0.0, kRelTol) << "channel " << c << " sample " << n;
+    }
+  }
+  h.leakage_phases_deg.pop_back();
+  EXPECT_THROW(apply_hardware(out, radar, h, 1, 2), Error);
+}
+
 TEST(HardwareChannels, SimOptionsJsonReadsAndWritesTheLists) {
   const std::string text = R"({"scene_hardware": false, "hardware": {"channel_gains_db": [0.5, -0.5],
                                "channel_phases_deg": [0, 30]}})";
@@ -78,6 +103,12 @@ TEST(HardwareChannels, SimOptionsJsonReadsAndWritesTheLists) {
   EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gains_db": 1}})", "inline"), Error);
   EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gains_db": ["a"]}})", "inline"), Error);
   EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"channel_gain_db": [1]}})", "inline"), Error);
+  const sim::SimOptions leak =
+      sim::sim_options_from_json(R"({"hardware": {"leakage_gains_db": [1, -1], "leakage_phases_deg": [0, 90]}})", "inline");
+  EXPECT_EQ(leak.hardware.leakage_gains_db, (std::vector<double>{1.0, -1.0}));
+  const sim::SimOptions leak_back = sim::sim_options_from_json(sim::sim_options_to_json(leak), "round trip");
+  EXPECT_EQ(leak_back.hardware.leakage_phases_deg, (std::vector<double>{0.0, 90.0}));
+  EXPECT_THROW(sim::sim_options_from_json(R"({"hardware": {"leakage_gains_db": "x"}})", "inline"), Error);
 }
 
 // Frames of static and moving point targets through the hardware model with known parameters; the fit
@@ -87,6 +118,8 @@ class HardwareFit : public ::testing::Test {
   static constexpr int kFrames = 4;
   static constexpr double kNoiseFigureDb = 18.0;
   static constexpr double kLeakageDb = -20.0;
+  // Puts the coupling tone 1.54 range bins out (the recording's leakage peaks between bins 1 and 2).
+  static constexpr double kLeakageLengthM = 0.2;
 
   void SetUp() override {
     radar_ = load_radar_config(preset("awr1843-usrr"));
@@ -97,12 +130,19 @@ class HardwareFit : public ::testing::Test {
     truth_.quantisation = true;
     truth_.leakage = true;
     truth_.tx_rx_leakage_db = kLeakageDb;
+    truth_.leakage_length_m = kLeakageLengthM;
     // Tx-like phase steps and an Rx ripple: no linear ramp across the array (which the fit cannot see).
     for (std::size_t c = 0; c < C; ++c) {
       const double tx = static_cast<double>(c / 4), rx = static_cast<double>(c % 4);
       truth_.channel_gains_db.push_back(0.8 * std::cos(1.3 * static_cast<double>(c)));
       truth_.channel_phases_deg.push_back(25.0 * tx * tx - 12.0 * ((rx == 3) ? 1.0 : 0.0));
+      // Leakage of each Tx-Rx pair: its own gain (zero mean in dB) and phase (channel 0 at zero).
+      truth_.leakage_gains_db.push_back(4.0 * std::sin(0.9 * static_cast<double>(c)));
+      truth_.leakage_phases_deg.push_back(std::remainder(47.0 * static_cast<double>(c * c), 360.0));
     }
+    double mean_leak = 0;
+    for (double g : truth_.leakage_gains_db) mean_leak += g;
+    for (double& g : truth_.leakage_gains_db) g -= mean_leak / static_cast<double>(C);
     DatasetManifest m;
     m.radar = radar_;
     m.provenance_json = R"({"kind": "analytic-test"})";
@@ -146,11 +186,23 @@ TEST_F(HardwareFit, RecoversNoiseLeakageAndChannelErrors) {
   // sidelobes and quantisation (LSB^2/12, 0.1% of the noise power here) add less.
   constexpr double kNoiseFigureTolDb = 0.15;
   EXPECT_NEAR(s.noise_figure_db, kNoiseFigureDb, kNoiseFigureTolDb);
-  // The tone sits at 0.46 of a range bin: the +-2 bins summed hold all but ~2% of its Hann-windowed
-  // energy (0.1 dB); the noise subtracted is 20 dB under it.
-  constexpr double kLeakageTolDb = 0.3;
+  // The leakage tone, fitted to the four frames' coherent mean over near range bins -3..6: the noise there
+  // is 30+ dB under the tone; the grid of 0.01 bin is 1.3 mm of path, so 2 mm; gains and phases read off
+  // the same fit, to noise.
+  constexpr double kLeakageTolDb = 0.1, kLeakageLengthTolM = 0.002, kLeakageGainTolDb = 0.1, kLeakagePhaseTolDeg = 1.0;
   EXPECT_NEAR(s.tx_rx_leakage_db, kLeakageDb, kLeakageTolDb);
   EXPECT_GT(s.leakage_over_noise_db, 10.0);
+  EXPECT_NEAR(s.leakage_length_m, kLeakageLengthM, kLeakageLengthTolM);
+  EXPECT_LT(s.leakage_fit_residual, 0.01);
+  ASSERT_EQ(s.leakage_gains_db.size(), truth_.leakage_gains_db.size());
+  for (std::size_t c = 0; c < s.leakage_gains_db.size(); ++c) {
+    EXPECT_NEAR(s.leakage_gains_db[c], truth_.leakage_gains_db[c], kLeakageGainTolDb) << "channel " << c;
+    EXPECT_NEAR(std::remainder(s.leakage_phases_deg[c] - (truth_.leakage_phases_deg[c] - truth_.leakage_phases_deg[0]), 360.0),
+                0.0, kLeakagePhaseTolDeg)
+        << "channel " << c;
+  }
+  EXPECT_EQ(s.options.hardware.leakage_gains_db, s.leakage_gains_db);
+  EXPECT_EQ(s.options.hardware.leakage_length_m, s.leakage_length_m);
   // Channel errors: 12 static cells at 40+ dB SNR; residual target overlap (sidelobes of the other
   // reflectors, the TX2 channels' elevation offset at zero elevation is nil) bounds the error.
   constexpr double kGainTolDb = 0.1, kPhaseTolDeg = 1.0;
@@ -191,6 +243,9 @@ TEST_F(HardwareFit, OptionsRoundTripIntoSimOptions) {
   EXPECT_EQ(back.hardware.leakage, s.options.hardware.leakage);
   EXPECT_EQ(back.hardware.channel_gains_db, s.channel_gains_db);
   EXPECT_EQ(back.hardware.channel_phases_deg, s.channel_phases_deg);
+  EXPECT_EQ(back.hardware.leakage_length_m, s.leakage_length_m);
+  EXPECT_EQ(back.hardware.leakage_gains_db, s.leakage_gains_db);
+  EXPECT_EQ(back.hardware.leakage_phases_deg, s.leakage_phases_deg);
   EXPECT_FALSE(back.hardware.channel_errors);
   // The report carries the same options.
   EXPECT_NE(sim::hardware_fit_report_json(s).find("\"noise_figure_db\""), std::string::npos);
@@ -220,6 +275,13 @@ TEST(HardwareFitReal, FitsTheRoadRecordingWhenPresent) {
   EXPECT_GT(s.noise_sigma_counts, 0.0);
   EXPECT_EQ(s.channel_gains_db.size(), 12u);
   EXPECT_GT(s.channel_cells, 0);
+  // The board's coupling, as one tone per channel: it sits between range bins 1 and 2 (0.13 m a bin; the
+  // default 0.06 m would put it at 0.46), and the tone model leaves under a fifth of the near static energy
+  // (all 34 training frames: 0.21 m, 6.9 %, docs/transfer.md).
+  EXPECT_GT(s.leakage_length_m, 0.13);
+  EXPECT_LT(s.leakage_length_m, 0.26);
+  EXPECT_LT(s.leakage_fit_residual, 0.2);
+  EXPECT_EQ(s.leakage_phases_deg.size(), 12u);
 }
 
 }  // namespace

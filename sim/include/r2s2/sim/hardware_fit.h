@@ -35,6 +35,12 @@ struct HardwareFitSummary {
   double leakage_amplitude_counts = 0;  // amplitude of the near-range static tone per channel (mean power)
   double leakage_over_noise_db = 0;     // its range-Doppler cell power over the noise floor cell power
   double tx_rx_leakage_db = 0;          // as HardwareOptions::tx_rx_leakage_db (relative to a 0 dBsm echo at 1 m)
+  // The leakage as one coupling tone seen by every channel with its own gain and phase, fitted to the frames'
+  // coherent zero-Doppler mean over the near range bins (HardwareOptions::leakage_*).
+  double leakage_length_m = 0;          // m, electrical path length of the tone's beat frequency
+  std::vector<double> leakage_gains_db;   // per virtual channel, zero mean in dB; tx_rx_leakage_db is the level
+  std::vector<double> leakage_phases_deg; // per virtual channel, relative to channel 0
+  double leakage_fit_residual = 0;      // share of that near-range static energy the tone model leaves unexplained
   // Channel errors, per virtual channel: gains with zero mean in dB, phases relative to channel 0, after
   // removing each cell's geometric steering (a linear phase ramp across the array is not identifiable).
   std::vector<double> channel_gains_db;

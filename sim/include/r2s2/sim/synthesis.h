@@ -57,6 +57,11 @@ struct HardwareOptions {
   bool leakage = true;                  // direct Tx-to-Rx coupling, a near-zero-range tone; default on
   double tx_rx_leakage_db = -45.0;      // dB relative to the echo of a 0 dBsm target at 1 m; default -45
   double leakage_length_m = 0.06;       // m, electrical length of the coupling path; default 0.06
+  // Measured per-virtual-channel leakage (r2s2 fit-hardware): each channel's coupling tone gain (dB, relative
+  // to tx_rx_leakage_db) and phase (deg). Empty = equal gains, and phases drawn from the device seed; otherwise
+  // one value per virtual channel. Default empty.
+  std::vector<double> leakage_gains_db;
+  std::vector<double> leakage_phases_deg;
   bool channel_errors = false;          // per-channel gain and phase errors (an uncalibrated array); default off
   double channel_gain_error_db = 0.5;   // dB, standard deviation; default 0.5
   double channel_phase_error_deg = 5.0; // deg, standard deviation; default 5
