@@ -14,7 +14,7 @@ void add_transfer(CLI::App& app) {
     std::string sim, real_train, real_test, task = "superres", out, config, budgets = "all";
     int epochs = 0, finetune_epochs = 0, input_count = 4, eval_frames = 0, diagnostics_frames = 8, threads = 0;
     double finetune_mix = 0;
-    bool budget_real_only = false;
+    bool budget_real_only = false, calibrate = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--sim", a->sim, "Simulated dataset (train and val splits)")->required()->check(CLI::ExistingDirectory);
@@ -35,6 +35,8 @@ void add_transfer(CLI::App& app) {
                   "Share of fine-tuning samples that are analytic plane waves with the sim dataset's device errors (0 = none)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_flag("--calibrate", a->calibrate,
+                "Calibrate every run's array (data.calibrate) with the sim dataset's device errors, which were fitted to the recording");
   cmd->add_option("--input-count", a->input_count, "Channels the model sees")->capture_default_str();
   cmd->add_flag("--real-only-at-all-budgets", a->budget_real_only, "Train a real-only model at every budget (default: only 'all')");
   cmd->add_option("--eval-frames", a->eval_frames, "Score at most this many frames per split (0 = all)")->capture_default_str();
@@ -53,6 +55,7 @@ void add_transfer(CLI::App& app) {
     o.real_only_per_budget = a->budget_real_only;
     if (!a->config.empty()) o.config = train::load_train_config(a->config);
     if (a->epochs > 0) o.config.epochs = a->epochs;
+    if (a->calibrate) o.config.data.calibrate = true;
     o.finetune_epochs = a->finetune_epochs;
     o.finetune_mix_fraction = a->finetune_mix;
     o.eval_max_frames = a->eval_frames;

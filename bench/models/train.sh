@@ -10,7 +10,8 @@
 # Usage: bash bench/models/train.sh [BUILD_DIR]        (default build)
 # Environment: RECIPE (default local-curriculum: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
 #   FINETUNE_EPOCHS (default 10), FINETUNE_MIX_SUPERRES and FINETUNE_MIX_SPARSE (awr1843 fine-tunes' analytic
-#   share, defaults 0 and 0.25), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
+#   share, defaults 0 and 0.25), CALIBRATE (default 1: the awr1843 runs calibrate the array with the device
+#   errors fitted to the recording, data.calibrate; 0 = uncalibrated), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
 #   names, space separated; default all five). Reruns skip finished runs. Needs the datasets of
 #   bench/paper/run.sh (small) and bench/transfer/run.sh; it makes them with those scripts' own commands when
 #   they are absent.
@@ -28,6 +29,7 @@ FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-10}
 # it BF PSNR on the recording and no fraction passes its angle check.
 FINETUNE_MIX_SUPERRES=${FINETUNE_MIX_SUPERRES:-0}
 FINETUNE_MIX_SPARSE=${FINETUNE_MIX_SPARSE:-0.25}
+CALIBRATE=${CALIBRATE:-1}
 WORK=${WORK:-$BUILD_DIR/models-train}
 MODELS=${MODELS:-"paper-16ch-superres paper-16ch-sparse paper-16ch-missing awr1843-usrr-superres awr1843-usrr-sparse"}
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
@@ -49,11 +51,18 @@ fi
 
 # config NAME TASK [EPOCHS] [FINETUNE] [MIX]: the recipe with the task (and epochs) set, in WORK/NAME.json. A
 # fine-tuning run (FINETUNE=1) has no analytic epochs; MIX > 0 keeps that share of analytic frames, with the
-# fitted simulation's device errors (bench/models/recipe_config.py).
+# fitted simulation's device errors (bench/models/recipe_config.py). With CALIBRATE=1 the awr1843 runs
+# calibrate: the simulation with its own errors, the recording with the simulation's.
 config() {
   local extra=()
   [ -n "${3:-}" ] && extra+=(--epochs "$3")
   [ "${4:-0}" = 1 ] && extra+=(--finetune --mix "${5:-0}" --device-from "$TRANSFER/sim")
+  if [ "$CALIBRATE" = 1 ]; then
+    case "$1" in
+      awr1843-*-sim) extra+=(--calibrate) ;;
+      awr1843-*) extra+=(--calibrate --calibration-from "$TRANSFER/sim") ;;
+    esac
+  fi
   python3 "$ROOT/bench/models/recipe_config.py" "$CONFIG" "$WORK/$1.json" "$2" "${extra[@]}"
 }
 

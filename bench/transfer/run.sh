@@ -10,7 +10,8 @@
 # the repository), RESULTS_ONLY (set: only rewrite the docs from OUT), SCENES, FRAMES_PER_SCENE, EPOCHS, FINETUNE_EPOCHS, BUDGETS, TASKS, THREADS,
 # OMP_WAIT_POLICY (default PASSIVE), FINETUNE_MIX (default 0: r2s2 transfer --finetune-mix, the share of fine-tuning
 # samples that are analytic plane waves with the fit's device errors; nonzero adds "-mixF" to OUT's default and to
-# the docs markers' name),
+# the docs markers' name), CALIBRATE (default 0; 1: r2s2 transfer --calibrate, every run and baseline on the array
+# calibrated with the fitted device errors),
 # RECIPE (unset: the default U-Net with bench/transfer/train.json, written between the results markers of
 # docs/transfer.md; NAME: configs/train/NAME.json, default OUT build/transfer-bench-NAME, written between the
 # results[NAME] markers; the real imports, the hardware fit and the simulated data are taken from
@@ -21,6 +22,9 @@ R2S2=${R2S2:-$ROOT/build/tools/r2s2}
 REAL=${R2S2_REAL_DATA:-$ROOT/../shared/realdata}
 RECIPE=${RECIPE:-}
 FINETUNE_MIX=${FINETUNE_MIX:-0}
+CALIBRATE=${CALIBRATE:-0}
+CALIBRATE_FLAG=()
+[ "$CALIBRATE" = 1 ] && CALIBRATE_FLAG=(--calibrate)
 MIX_TAG=""
 [ "$FINETUNE_MIX" = 0 ] || MIX_TAG="-mix$FINETUNE_MIX"
 if [ -n "$RECIPE" ]; then
@@ -83,7 +87,7 @@ for task in $TASKS; do
   rm -rf "$OUT/$task"
   "$R2S2" transfer --sim "$OUT/sim" --real-train "$OUT/real_train" --real-test "$OUT/real_test" --task "$task" \
     --out "$OUT/$task" --budgets "$BUDGETS" --config "$CONFIG" --epochs "$(( EPOCHS + CURRICULUM_EPOCHS ))" \
-    --finetune-epochs "$FINETUNE_EPOCHS" --finetune-mix "$FINETUNE_MIX" \
+    --finetune-epochs "$FINETUNE_EPOCHS" --finetune-mix "$FINETUNE_MIX" "${CALIBRATE_FLAG[@]}" \
     --threads "$THREADS" --real-only-at-all-budgets >/dev/null
 done
 stamp "done"
@@ -102,7 +106,7 @@ for p in "$OUT/$first"/diagnostics/*.png; do cp "$p" "$ROOT/docs/transfer/"; don
   echo "Measured $(date -u +%Y-%m-%d) on $(nproc) cores in ${elapsed} s: ${SCENES} scenes x ${FRAMES_PER_SCENE} sim frames,"
   echo "real-train frames 0-33 (29 train, 5 val), real-test frames 34-48; sim run ${SIM_EPOCHS_TEXT}, real-only and"
   echo "fine-tuning ${FINETUNE_EPOCHS} epochs; budgets ${BUDGETS}; training config ${CONFIG#$ROOT/}" \
-       "(command: \`${RECIPE:+RECIPE=$RECIPE }SCENES=$SCENES FRAMES_PER_SCENE=$FRAMES_PER_SCENE EPOCHS=$EPOCHS FINETUNE_EPOCHS=$FINETUNE_EPOCHS ${MIX_TAG:+FINETUNE_MIX=$FINETUNE_MIX }bash bench/transfer/run.sh\`)."
+       "(command: \`${RECIPE:+RECIPE=$RECIPE }$([ "$CALIBRATE" = 1 ] && echo "CALIBRATE=1 ")SCENES=$SCENES FRAMES_PER_SCENE=$FRAMES_PER_SCENE EPOCHS=$EPOCHS FINETUNE_EPOCHS=$FINETUNE_EPOCHS ${MIX_TAG:+FINETUNE_MIX=$FINETUNE_MIX }bash bench/transfer/run.sh\`)."
   echo
   echo "### Hardware fit (real-train)"
   echo

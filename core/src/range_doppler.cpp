@@ -47,6 +47,15 @@ RangeDopplerProcessor::RangeDopplerProcessor(const RadarConfig& radar, const Ran
       (!std::isfinite(options.disambiguation.gate_db) || options.disambiguation.fft_bins < 1 ||
        !(options.disambiguation.min_coherence >= 0 && options.disambiguation.min_coherence <= 1)))
     throw Error("range-Doppler: TDM disambiguation needs a finite gate_db, fft_bins >= 1 and min_coherence in [0, 1]");
+  if (!options.channel_calibration.empty()) {
+    if (options.channel_calibration.size() != static_cast<std::size_t>(radar.num_virtual_channels()))
+      throw Error("range-Doppler: channel_calibration has " + std::to_string(options.channel_calibration.size()) +
+                  " factors but radar '" + radar.name + "' has " + std::to_string(radar.num_virtual_channels()) +
+                  " virtual channels");
+    for (const cfloat& f : options.channel_calibration)
+      if (!std::isfinite(f.real()) || !std::isfinite(f.imag()) || f == cfloat(0, 0))
+        throw Error("range-Doppler: channel_calibration holds a zero or non-finite factor");
+  }
   Impl& m = *impl_;
   m.radar = radar;
   m.options = options;
@@ -156,13 +165,18 @@ void RangeDopplerProcessor::process_into(const AdcCube& adc, RangeDopplerCube& o
         for (int r = 0; r < R; ++r)
           for (int k = 0; k < M; ++k) out(ch, r, (k + half) % M) = shifted[static_cast<std::size_t>(r) * M + k];
       }
-      // 5. TDM compensation of this channel.
+      // 5. TDM compensation and calibration of this channel.
       const std::vector<cfloat>& rot = m.tdm_rotation[ch];
       if (!rot.empty())
         for (int r = 0; r < R; ++r) {
           cfloat* row = out.row(ch, static_cast<std::size_t>(r));
           for (int k = 0; k < M; ++k) row[k] *= rot[static_cast<std::size_t>(k)];
         }
+      if (!m.options.channel_calibration.empty()) {
+        const cfloat f = m.options.channel_calibration[ch];
+        cfloat* p = out.plane(ch);
+        for (std::size_t i = 0; i < static_cast<std::size_t>(R) * M; ++i) p[i] *= f;
+      }
     }
   });
   // 6. TDM Doppler disambiguation: needs every channel of a cell, so after the per-channel pass.

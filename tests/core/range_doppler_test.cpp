@@ -177,6 +177,43 @@ TEST(RangeDoppler, ThreadCountDoesNotChangeResults) {
   EXPECT_TRUE(std::equal(a.data(), a.data() + a.size(), b.data()));
 }
 
+TEST(RangeDoppler, ChannelCalibrationUndoesPerChannelErrorsBeforeTdmDisambiguation) {
+  // A moving target on a 3-Tx TDM radar (the disambiguation has aliases to choose), recorded through
+  // per-channel errors of up to 6 dB and 300 deg; calibrating with their inverses gives the ideal cube.
+  const RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
+  const std::size_t C = static_cast<std::size_t>(cfg.num_virtual_channels());
+  test::PointTarget t;
+  t.range_m = 6.0;
+  t.velocity_mps = 1.3 * cfg.max_velocity_mps();  // beyond the unambiguous band: an alias
+  t.azimuth_rad = 0.3;
+  AdcCube ideal = test::empty_cube(cfg);
+  test::add_point_target(ideal, cfg, t);
+  test::add_noise(ideal, cfg, 1e-6, 5);
+  AdcCube faulty = ideal;
+  RangeDopplerOptions cal;
+  for (std::size_t c = 0; c < C; ++c) {
+    const cfloat e = std::polar(static_cast<float>(std::pow(10.0, (0.5 * static_cast<double>(c % 5) - 1.0) * 3.0 / 20.0)),
+                                static_cast<float>(0.45 * static_cast<double>(c * c % 12)));
+    cfloat* x = faulty.plane(c);
+    for (std::size_t i = 0; i < faulty.dim(1) * faulty.dim(2); ++i) x[i] *= e;
+    cal.channel_calibration.push_back(cfloat(1, 0) / e);
+  }
+  const RangeDopplerCube want = RangeDopplerProcessor(cfg).process(ideal);
+  const RangeDopplerCube got = RangeDopplerProcessor(cfg, cal).process(faulty);
+  double peak = 0, diff = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    peak = std::max(peak, static_cast<double>(std::abs(want.data()[i])));
+    diff = std::max(diff, static_cast<double>(std::abs(got.data()[i] - want.data()[i])));
+  }
+  // float32: one complex multiply per sample and one per cell, a few ulps of the peak.
+  constexpr double kRelTol = 1e-5;
+  EXPECT_LT(diff, kRelTol * peak);
+  cal.channel_calibration.pop_back();
+  EXPECT_THROW(RangeDopplerProcessor(cfg, cal), Error);
+  cal.channel_calibration.push_back(cfloat(0, 0));
+  EXPECT_THROW(RangeDopplerProcessor(cfg, cal), Error);
+}
+
 TEST(Tdm, AssemblyReordersChirpsIntoVirtualChannels) {
   RadarConfig cfg = load_radar_config(test::preset("awr1843-usrr"));
   const std::size_t ntx = 3, nrx = 4, loops = 32, S = 512;

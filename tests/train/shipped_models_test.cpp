@@ -113,6 +113,10 @@ PlaneWaveResult complete_plane_wave(const Reconstructor& model, const ShippedMod
   // The same wave without channel errors, through the same preprocessing: the per-channel ratio at the peak
   // cell is the calibration, the errors together with what TDM disambiguation did with them.
   const RangeDopplerCube ideal = model.ula_range_doppler(ideal_adc);
+  // A model trained calibrated removes the device errors itself (its checkpoint holds them): its cubes are
+  // the calibrated array already.
+  const DeviceErrors& removed = model.info().calibration;
+  const bool calibrates = !removed.channel_gains_db.empty() || !removed.channel_phases_deg.empty();
   std::vector<bool> known = model.default_known();
   if (std::all_of(known.begin(), known.end(), [](bool k) { return k; }))
     for (std::size_t c = known.size() / 4; c < 3 * known.size() / 4; c += 2) known[c] = false;
@@ -140,7 +144,7 @@ PlaneWaveResult complete_plane_wave(const Reconstructor& model, const ShippedMod
   res.completion_error = std::sqrt(err / ref);
   Array3<cfloat> cell(full.dim(0), 1, 1);
   for (std::size_t c = 0; c < full.dim(0); ++c)
-    cell(c, 0, 0) = done(c, peak_r, peak_d) * (ideal(c, peak_r, peak_d) / full(c, peak_r, peak_d));
+    cell(c, 0, 0) = calibrates ? done(c, peak_r, peak_d) : done(c, peak_r, peak_d) * (ideal(c, peak_r, peak_d) / full(c, peak_r, peak_d));
   constexpr int kBins = 2048;
   const Array3<cfloat> beam = channel_fft(cell, kBins, 1);
   const std::vector<double> sine = fft_sine_axis(radar, kBins);

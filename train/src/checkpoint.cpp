@@ -33,6 +33,11 @@ std::string meta_to_json(const CheckpointInfo& info) {
   j["ula_channels"] = info.ula_channels;
   j["normalization"] = {{"mode", info.normalization.mode == NormalizationMode::Fixed ? "fixed" : "input_rms"},
                         {"scale", info.normalization.scale}};
+  // Only when calibrated, so uncalibrated checkpoints stay as they were.
+  if (!info.calibration.channel_gains_db.empty() || !info.calibration.channel_phases_deg.empty())
+    j["calibration"] = {{"channel_gains_db", info.calibration.channel_gains_db},
+                        {"channel_phases_deg", info.calibration.channel_phases_deg},
+                        {"source", info.calibration.source}};
   j["epoch"] = info.epoch;
   j["global_step"] = info.global_step;
   j["best_val_loss"] = number_or_null(info.best_val_loss);
@@ -84,6 +89,24 @@ void meta_from_json(const std::string& text, const std::string& path, Checkpoint
   info.normalization.mode = mode == "fixed" ? NormalizationMode::Fixed : NormalizationMode::InputRms;
   info.normalization.scale = norm.get<double>("scale");
   norm.finish();
+  info.calibration = DeviceErrors{};
+  if (r.has("calibration")) {
+    ObjectReader cal = r.child("calibration");
+    const std::size_t channels = static_cast<std::size_t>(info.radar.num_virtual_channels());
+    for (const char* key : {"channel_gains_db", "channel_phases_deg"}) {
+      std::vector<double>& out = std::string(key) == "channel_gains_db" ? info.calibration.channel_gains_db
+                                                                          : info.calibration.channel_phases_deg;
+      for (const auto& v : array_from(cal, key)) {
+        if (!v.is_number() || !std::isfinite(v.get<double>())) cal.fail(key, "must hold finite numbers");
+        out.push_back(v.get<double>());
+      }
+      if (!out.empty() && out.size() != channels)
+        cal.fail(key, "has " + std::to_string(out.size()) + " values, but the checkpoint's radar has " +
+                          std::to_string(channels) + " virtual channels");
+    }
+    info.calibration.source = cal.get<std::string>("source");
+    cal.finish();
+  }
   info.epoch = r.get<int>("epoch");
   info.global_step = r.get<std::int64_t>("global_step");
   info.best_val_loss = number_from(r, "best_val_loss");

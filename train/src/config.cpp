@@ -180,6 +180,9 @@ void read_data(ObjectReader r, DataConfig& d) {
   d.remove_static_clutter = r.get_or<bool>("remove_static_clutter", d.remove_static_clutter);
   d.compensate_tdm = r.get_or<bool>("compensate_tdm", d.compensate_tdm);
   d.disambiguate_tdm = r.get_or<bool>("disambiguate_tdm", d.disambiguate_tdm);
+  d.calibrate = r.get_or<bool>("calibrate", d.calibrate);
+  d.calibration_from = r.get_or<std::string>("calibration_from", d.calibration_from);
+  if (!d.calibration_from.empty() && !d.calibrate) r.fail("calibration_from", "needs calibrate true");
   const std::string norm = r.get_or<std::string>("normalization", normalization_name(d.normalization));
   if (norm == "input_rms") d.normalization = NormalizationMode::InputRms;
   else if (norm == "fixed") d.normalization = NormalizationMode::Fixed;
@@ -341,6 +344,11 @@ std::string train_config_to_json(const TrainConfig& c) {
             {"crop_signal_fraction", c.data.crop_signal_fraction},
             {"crop_signal_threshold_db", c.data.crop_signal_threshold_db}};
   if (c.data.normalization == NormalizationMode::Fixed) d["normalization_scale"] = c.data.normalization_scale;
+  // Written only when on, so configs and checkpoints of uncalibrated runs stay as they were.
+  if (c.data.calibrate) {
+    d["calibrate"] = true;
+    if (!c.data.calibration_from.empty()) d["calibration_from"] = c.data.calibration_from;
+  }
   j["data"] = d;
   // Written only when on, so configs and checkpoints of runs without one stay as they were.
   if (c.curriculum.on()) {

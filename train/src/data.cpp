@@ -196,6 +196,28 @@ void fill_batch_slot(Batch& b, int slot, const RangeDopplerCube& cube, const std
   b.frames[slot] = frame_index;
 }
 
+RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration, int channels) {
+  RangeDopplerOptions o = range_doppler_options(data);
+  if (calibration.channel_gains_db.empty() && calibration.channel_phases_deg.empty()) return o;
+  o.channel_calibration.resize(static_cast<std::size_t>(channels));
+  for (std::size_t c = 0; c < o.channel_calibration.size(); ++c) {
+    const double gain_db = c < calibration.channel_gains_db.size() ? calibration.channel_gains_db[c] : 0.0;
+    const double phase_deg = c < calibration.channel_phases_deg.size() ? calibration.channel_phases_deg[c] : 0.0;
+    o.channel_calibration[c] = std::polar(static_cast<float>(std::pow(10.0, -gain_db / 20.0)), static_cast<float>(-phase_deg * kDeg));
+  }
+  return o;
+}
+
+DeviceErrors calibration_errors(const DataConfig& data, const std::string& dataset_dir, const RadarConfig& radar) {
+  if (!data.calibrate) return {};
+  const std::string from = data.calibration_from.empty() ? dataset_dir : data.calibration_from;
+  DeviceErrors e = load_device_errors(from, radar);
+  if (e.channel_gains_db.empty() && e.channel_phases_deg.empty())
+    throw Error(from + "/manifest.json: data.calibrate needs the device's channel errors (provenance.device), and it "
+                "records none; a recording takes them from its fitted simulation (data.calibration_from)");
+  return e;
+}
+
 FrameSource::FrameSource(std::string dataset_dir, const DataConfig& data, Partition partition, NormalizationSpec norm)
     : dir_(std::move(dataset_dir)), partition_(std::move(partition)), norm_(norm) {
   manifest_ = load_dataset_manifest(dir_);
@@ -203,7 +225,9 @@ FrameSource::FrameSource(std::string dataset_dir, const DataConfig& data, Partit
   if (static_cast<int>(ula_.channels.size()) != partition_.ula_channels)
     throw Error(dir_ + ": the radar '" + manifest_.radar.name + "' has a " + std::to_string(ula_.channels.size()) +
                 "-channel azimuth ULA, the partition needs " + std::to_string(partition_.ula_channels));
-  processor_ = std::make_unique<RangeDopplerProcessor>(manifest_.radar, range_doppler_options(data));
+  calibration_ = calibration_errors(data, dir_, manifest_.radar);
+  processing_ = range_doppler_options(data, calibration_, manifest_.radar.num_virtual_channels());
+  processor_ = std::make_unique<RangeDopplerProcessor>(manifest_.radar, processing_);
 }
 
 int FrameSource::range_bins() const { return processor_->range_bins(); }

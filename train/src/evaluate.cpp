@@ -211,7 +211,9 @@ EvalSummary evaluate(const EvalOptions& opt) {
     std::cerr << "r2s2 eval: note: " << opt.fixed_missing << " missing channels is beyond the " << part.max_missing
               << " the model was trained with\n";
   model.check_radar(manifest.radar, opt.dataset_dir);
-  const RangeDopplerProcessor processor(manifest.radar, range_doppler_options(info.config.data));
+  // Calibrated as the model's training data was: every method sees the same array.
+  const RangeDopplerProcessor processor(
+      manifest.radar, range_doppler_options(info.config.data, info.calibration, manifest.radar.num_virtual_channels()));
   make_directories(opt.out_dir);
   if (opt.image_frames > 0) make_directories(opt.out_dir + "/frames");
 

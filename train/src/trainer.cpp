@@ -379,7 +379,8 @@ std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const 
     const int range_bins = std::min(cfg.data.crop_range_bins, source.range_bins());
     const int doppler_bins = std::min(cfg.data.crop_doppler_bins, source.doppler_bins());
     analytic->radar = std::make_shared<const RadarConfig>(crop_sized_radar(radar, range_bins, doppler_bins));
-    analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, range_doppler_options(cfg.data));
+    // The dataset's processing, calibration included, so analytic frames are calibrated as its frames are.
+    analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, source.processing());
   }
   if (cfg.curriculum.device_errors)
     analytic->device = load_device_errors(cfg.curriculum.device_from.empty() ? dataset_dir : cfg.curriculum.device_from, radar);
@@ -612,9 +613,12 @@ TrainSummary train_model(const TrainOptions& opt) {
   if (opt.resume) adam.load_state(resumed.optimizer, resumed.adam_step);
 
   CheckpointInfo info = starting_info(opt, resumed, cfg, manifest, partition, norm);
+  // The errors this run removes from its inputs, so inference removes the same ones.
+  info.calibration = source.calibration();
   info.parameters = count_parameters(*net);
   if (run.lead) write_text_atomic(opt.out_dir + "/config.json", train_config_to_json(cfg));
   if (run.talk) print_setup(cfg, partition, info, frames, source, steps_per_epoch, threads, run.world);
+  if (run.talk && cfg.data.calibrate) std::cerr << "  calibration: device errors of " << source.calibration().source << " removed\n";
   const std::unique_ptr<AnalyticFrames> analytic = curriculum_frames(cfg, opt.dataset_dir, manifest.radar, source, run.talk);
 
   EpochLoop loop{cfg, run, source, frames, analytic.get(), net, adam, {}, index_tensor(partition.model_inputs),

@@ -343,6 +343,8 @@ TransferSummary run_transfer(const TransferOptions& o) {
   TrainConfig real_base = base;
   real_base.curriculum = CurriculumConfig{};
   real_base.epochs = o.finetune_epochs > 0 ? o.finetune_epochs : std::max(1, base.epochs - base.curriculum.epochs);
+  // A recording records no device errors: calibrated, it takes the sim's, which were fitted to it.
+  if (real_base.data.calibrate && real_base.data.calibration_from.empty()) real_base.data.calibration_from = o.sim_dir;
   real_base.validate();
   // Fine-tuning may keep analytic plane waves among its samples, made with the device errors fitted to the
   // recording in simulation (the recording itself records none).
@@ -391,6 +393,7 @@ TransferSummary run_transfer(const TransferOptions& o) {
   TransferSummary s;
   s.task = task_name(o.task);
   s.finetune_mix_fraction = o.finetune_mix_fraction;
+  s.calibrated = base.data.calibrate;
   auto add_model_row = [&](const std::string& model, int budget, int frames, const std::string& run_name,
                            const std::string& ckpt) {
     TransferRow row;
@@ -454,6 +457,7 @@ std::string transfer_json(const TransferSummary& s) {
   nlohmann::ordered_json j;
   j["task"] = s.task;
   j["finetune_mix_fraction"] = s.finetune_mix_fraction;
+  j["calibrated"] = s.calibrated;
   j["real_test_frames"] = s.real_test_frames;
   j["sim_val_frames"] = s.sim_val_frames;
   j["real_test_groups"] = s.real_test_groups;
@@ -493,6 +497,9 @@ std::string transfer_markdown(const TransferSummary& s) {
   if (s.finetune_mix_fraction > 0)
     o << " Fine-tuning drew " << s.finetune_mix_fraction
       << " of its samples as analytic plane-wave frames with the sim dataset's device errors.";
+  if (s.calibrated)
+    o << " Every method, baselines included, saw a calibrated array: the sim dataset's device errors (fitted to the"
+      << " recording) divided out of every frame, sim and real.";
   o << "\n";
   const auto& fields = method_metric_fields();
   for (const bool real : {true, false}) {

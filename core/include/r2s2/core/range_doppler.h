@@ -18,6 +18,10 @@ struct RangeDopplerOptions {
   bool disambiguate_tdm = true;        // after compensation, remove each cell's Doppler-alias phase between TDM
                                        // slots (tdm.h); needs compensate_tdm; no-op for 1 Tx; default on
   TdmDisambiguationOptions disambiguation;  // its gate and FFT length; its threads come from `threads` below
+  // Array calibration: one complex factor per virtual channel (cube order) multiplying its range-Doppler plane,
+  // after the TDM compensation and before the disambiguation (which compares the channels' phases). Empty
+  // (default) = none.
+  std::vector<cfloat> channel_calibration;
   int threads = 0;                     // worker threads; 0 = all cores
 };
 

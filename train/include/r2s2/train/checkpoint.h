@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "r2s2/core/radar_config.h"
+#include "r2s2/core/resolution.h"
 #include "r2s2/train/config.h"
 #include "r2s2/train/data.h"
 #include "r2s2/train/partition.h"
@@ -37,6 +38,7 @@ struct CheckpointInfo {
   int ula_channels = 0;
   Partition partition;
   NormalizationSpec normalization;
+  DeviceErrors calibration;          // the device errors removed from every input (DataConfig::calibrate); empty = none
   int epoch = 0;                     // epochs completed
   std::int64_t global_step = 0;      // optimizer steps taken
   double best_val_loss = 0;          // NaN when no validation has run

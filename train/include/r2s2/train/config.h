@@ -105,6 +105,14 @@ struct DataConfig {
   bool compensate_tdm = true;           // undo the TDM Doppler phase between transmitters; default on
   bool disambiguate_tdm = true;         // per cell, remove the TDM Doppler-alias phase (core tdm.h); needs
                                         // compensate_tdm; no-op for 1 Tx; default on
+  // Array calibration, as a radar calibrates its array before beamforming: every virtual channel's samples
+  // divided by its measured gain and phase (manifest provenance.device: what r2s2 fit-hardware fitted and the
+  // simulator applied) before the range-Doppler chain, so the model, the losses, the baselines and the metrics
+  // all see a calibrated array. The checkpoint keeps the errors it removed. Default off.
+  bool calibrate = false;
+  // Dataset directory whose provenance.device calibrates instead of the dataset's own; for a recording (which
+  // records none) calibrated with the errors fitted to it in simulation. Empty (default) = the dataset.
+  std::string calibration_from;
   NormalizationMode normalization = NormalizationMode::InputRms;
   double normalization_scale = 0.0;     // fixed mode: divisor of RD values; 0 = estimate on training frames
   int max_train_frames = 0;             // use at most this many training frames (seeded subset); 0 = all

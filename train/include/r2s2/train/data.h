@@ -80,6 +80,15 @@ Batch empty_batch(int size, int channels, int range_bins, int doppler_bins);
 void fill_batch_slot(Batch& batch, int slot, const RangeDopplerCube& ula_rd, const std::vector<bool>& known,
                      double divisor, int frame_index);
 
+// The range-Doppler options of a DataConfig with an array calibration: each virtual channel multiplied by the
+// inverse of its device error (gain in dB, phase in deg; RangeDopplerOptions::channel_calibration). Errors with
+// empty lists calibrate nothing.
+RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration, int channels);
+// The errors a DataConfig calibrates `dataset_dir`'s frames with: none when calibrate is off, else
+// provenance.device of calibration_from (or of the dataset). Calibrating without recorded errors is an
+// r2s2::Error naming the manifest.
+DeviceErrors calibration_errors(const DataConfig& data, const std::string& dataset_dir, const RadarConfig& radar);
+
 // One dataset opened for training or evaluation: reads frames and makes normalised ULA samples.
 class FrameSource {
  public:
@@ -94,9 +103,13 @@ class FrameSource {
   int range_bins() const;
   int doppler_bins() const;
 
-  // ULA range-Doppler cube of one frame in physical units.
+  // ULA range-Doppler cube of one frame in physical units (calibrated when the DataConfig says so).
   RangeDopplerCube ula_range_doppler(int frame_index) const;
   RangeDopplerCube ula_range_doppler(const AdcCube& adc) const;
+  // The processing options, calibration included (for other radars of the same array: curriculum crops).
+  const RangeDopplerOptions& processing() const { return processing_; }
+  // The device errors the calibration removes (empty lists = none).
+  const DeviceErrors& calibration() const { return calibration_; }
   // The fixed-mode divisor: RMS of the input channels over up to max_frames frames.
   double estimate_fixed_scale(const std::vector<int>& frames, int max_frames = 64) const;
 
@@ -106,6 +119,8 @@ class FrameSource {
   UniformLine ula_;
   Partition partition_;
   NormalizationSpec norm_;
+  DeviceErrors calibration_;
+  RangeDopplerOptions processing_;
   std::unique_ptr<RangeDopplerProcessor> processor_;
 };
 

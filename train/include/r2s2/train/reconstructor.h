@@ -36,7 +36,8 @@ class Reconstructor {
   // position. A model predicts channels from a learned array geometry; any of these changes it.
   void check_radar(const RadarConfig& radar, const std::string& source) const;
 
-  // ULA range-Doppler cube (N, R, D) of an ADC frame, processed exactly as in training.
+  // ULA range-Doppler cube (N, R, D) of an ADC frame, processed exactly as in training (calibrated with the
+  // checkpoint's device errors when the model was trained calibrated).
   RangeDopplerCube ula_range_doppler(const AdcCube& adc) const;
   RangeDopplerCube ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const;
 

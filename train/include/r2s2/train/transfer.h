@@ -49,6 +49,7 @@ struct TransferRow {
 struct TransferSummary {
   std::string task;
   double finetune_mix_fraction = 0;  // TransferOptions::finetune_mix_fraction of the study
+  bool calibrated = false;             // every run calibrated its array (data.calibrate; real runs with the sim's errors)
   int real_test_frames = 0, sim_val_frames = 0;
   int real_test_groups = 0, sim_val_groups = 0;  // frame groups (bootstrap units); a recording is one group
   int bootstrap_resamples = 0;       // of every row's confidence intervals (r2s2 eval's defaults)
