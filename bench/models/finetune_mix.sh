@@ -14,7 +14,9 @@
 #   BUILD_DIR holds tools/r2s2 and the tests (default build); OUT_DIR default BUILD_DIR/finetune-mix
 # Environment: MIXES (default "0 0.25 0.5"), SEEDS (default "1 2 3"), TASKS (default "superres sparse"),
 #   WORK (bench/models/train.sh's, default BUILD_DIR/models-train: its awr1843-usrr-TASK-sim runs are the
-#   starting points), THREADS (default 2), DOCS (default 1). Reruns reuse finished fine-tunes.
+#   starting points), THREADS (default 2), DOCS (default 1), CALIBRATE (default 1: the fine-tunes calibrate the
+#   array with the fitted simulation's device errors, as bench/models/train.sh's do). Reruns reuse finished
+#   fine-tunes.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD_DIR=${1:-build}
@@ -28,7 +30,10 @@ TASKS=${TASKS:-"superres sparse"}
 WORK=${WORK:-$BUILD_DIR/models-train}
 THREADS=${THREADS:-2}
 DOCS=${DOCS:-1}
+CALIBRATE=${CALIBRATE:-1}
 TRANSFER="$BUILD_DIR/transfer-bench"
+CALIBRATION=()
+[ "$CALIBRATE" = 1 ] && CALIBRATION=(--calibrate --calibration-from "$TRANSFER/sim")
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 for task in $TASKS; do
   [ -f "$WORK/runs/awr1843-usrr-$task-sim/best.pt" ] ||
@@ -68,7 +73,7 @@ for task in $TASKS; do
       mkdir -p "$dir/models"
       # bench/models/train.sh's fine-tune (FINETUNE_EPOCHS 10) with this fraction and seed.
       python3 "$ROOT/bench/models/recipe_config.py" "$ROOT/configs/train/local-curriculum.json" "$dir/config.json" \
-          "$task" --epochs 10 --seed "$seed" --finetune --mix "$mix" --device-from "$TRANSFER/sim"
+          "$task" --epochs 10 --seed "$seed" --finetune --mix "$mix" --device-from "$TRANSFER/sim" "${CALIBRATION[@]}"
       if [ ! -f "$dir/done" ]; then
         rm -rf "$dir/run"
         "$R2S2" train --data "$TRANSFER/real_train" --task "$task" --config "$dir/config.json" --out "$dir/run" \

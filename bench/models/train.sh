@@ -10,7 +10,7 @@
 # Usage: bash bench/models/train.sh [BUILD_DIR]        (default build)
 # Environment: RECIPE (default local-curriculum: configs/train/RECIPE.json), EPOCHS (default: the recipe's),
 #   FINETUNE_EPOCHS (default 10), FINETUNE_MIX_SUPERRES and FINETUNE_MIX_SPARSE (awr1843 fine-tunes' analytic
-#   share, defaults 0 and 0.25), CALIBRATE (default 1: the awr1843 runs calibrate the array with the device
+#   share, default 0.25 each), CALIBRATE (default 1: the awr1843 runs calibrate the array with the device
 #   errors fitted to the recording, data.calibrate; 0 = uncalibrated), THREADS (default 2), WORK (default BUILD_DIR/models-train), MODELS (only these
 #   names, space separated; default all five). Reruns skip finished runs. Needs the datasets of
 #   bench/paper/run.sh (small) and bench/transfer/run.sh; it makes them with those scripts' own commands when
@@ -25,9 +25,9 @@ CONFIG="$ROOT/configs/train/$RECIPE.json"
 THREADS=${THREADS:-2}
 FINETUNE_EPOCHS=${FINETUNE_EPOCHS:-10}
 # Share of analytic frames in each awr1843 fine-tune (bench/models/finetune_mix.sh, docs/training.md "Shipped
-# models"): sparse 0.25 keeps its real figures and passes the plane-wave check; superres 0, since mixing costs
-# it BF PSNR on the recording and no fraction passes its angle check.
-FINETUNE_MIX_SUPERRES=${FINETUNE_MIX_SUPERRES:-0}
+# models"): with the calibrated array, a fine-tune on the recording's frames alone loses the plane-wave check
+# (superres), a quarter of analytic frames keeps it.
+FINETUNE_MIX_SUPERRES=${FINETUNE_MIX_SUPERRES:-0.25}
 FINETUNE_MIX_SPARSE=${FINETUNE_MIX_SPARSE:-0.25}
 CALIBRATE=${CALIBRATE:-1}
 WORK=${WORK:-$BUILD_DIR/models-train}
