@@ -86,8 +86,8 @@ for task in $TASKS; do
   done
 done
 
-python3 - "$OUT" "$TASKS" "$MIXES" "$SEEDS" > "$OUT/table.md" <<'PY'
-import json, math, re, sys
+CALIBRATE="$CALIBRATE" python3 - "$OUT" "$TASKS" "$MIXES" "$SEEDS" > "$OUT/table.md" <<'PY'
+import json, math, os, re, sys
 out, tasks, mixes, seeds = sys.argv[1], sys.argv[2].split(), sys.argv[3].split(), sys.argv[4].split()
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
 def ci(xs, fmt):
@@ -118,8 +118,9 @@ for task in tasks:
 print()
 print("Measured with `bash bench/models/finetune_mix.sh` (seeds %s; intervals: 95 %% t intervals over seeds). Real: "
       "the recording's held-out frames 34..48. Plane wave: the shipped-models check (40 dB, superres at -30..30 deg, "
-      "sparse at broadside), whose tolerances for the paper-16ch models are completion error 0.8 and peak 1.6 deg; "
-      "the untrained control scores 1.00 and peaks within 0.11 deg." % ", ".join(seeds))
+      "sparse at broadside), whose tolerances are completion error 0.8 and peak 1.6 deg; the untrained control "
+      "scores 1.00. Calibrated: %s." % (", ".join(seeds), "yes, with the fitted simulation's device errors"
+                                          if os.environ.get("CALIBRATE", "1") == "1" else "no"))
 PY
 cat "$OUT/table.md"
 if [ "$DOCS" = 1 ]; then
