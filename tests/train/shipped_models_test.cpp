@@ -34,7 +34,8 @@ namespace fs = std::filesystem;
 // The untrained control scores exactly 1: its output layer starts at zero, so it is zero-fill. The shipped
 // models, trained on scenes where a cell rarely holds one clean wave, complete a clean one conservatively:
 // measured 0.09-0.79 over -30..30 deg with the 12 dB, 3-of-4 pair curriculum (superres 0.21-0.79, worst at
-// broadside; missing 0.09-0.32; sparse at broadside 0.71; with the 6 dB pairs before it, superres 0.19-0.73).
+// broadside; missing 0.09-0.32; sparse at broadside 0.71; with the 6 dB pairs before it, superres 0.19-0.73);
+// the calibrated awr1843 models 0.10-0.21 (superres) and 0.34 (sparse, broadside).
 // 0.8 is the bound the test sets, not a fit to them: it fails any model that is not better than zero-fill by a
 // fifth. The test is deterministic (fixed seeds, fixed weights), so the superres model's 0.787 at broadside
 // does not come and go.
@@ -47,8 +48,6 @@ struct ShippedModel {
   // The channel errors of the data the model learned from (card "device"; per virtual channel): a model
   // fine-tuned on a real, uncalibrated array completes channels as that array measures them.
   std::vector<double> gains_db, phases_deg;
-  // The share of analytic plane waves in its last training run (card config.curriculum.mix_fraction).
-  double analytic_mix = 0;
 };
 
 std::vector<ShippedModel> shipped_models() {
@@ -66,8 +65,6 @@ std::vector<ShippedModel> shipped_models() {
     m.checkpoint = (dir / card.at("checkpoint").get<std::string>()).string();
     m.radar_name = card.at("radar").at("name").get<std::string>();
     m.task = card.at("task").get<std::string>();
-    if (card.contains("config") && card["config"].contains("curriculum"))
-      m.analytic_mix = card["config"]["curriculum"].value("mix_fraction", 0.0);
     if (card.contains("device")) {
       m.gains_db = card["device"].at("channel_gains_db").get<std::vector<double>>();
       m.phases_deg = card["device"].at("channel_phases_deg").get<std::vector<double>>();
@@ -174,17 +171,12 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
   int checked = 0;
   for (const auto& m : shipped_models()) {
     SCOPED_TRACE(m.name);
-    // A model fine-tuned on the uncalibrated road recording (fitted channel gains span 16 dB and phases 120 deg)
-    // on real frames alone is measured, not asserted: awr1843-usrr-superres. With the 12 dB, 3-of-4 pair
-    // curriculum (2026-12-21), on a clean plane wave with the fitted errors it completes to a relative error of
-    // 0.69-1.53 (-30..30 deg); its beam peaks 1.0-5.8 deg off from -17 to 17 deg, 3.7 deg off at -30 deg and on
-    // a lobe at +30 deg, where its untrained control peaks within 0.11 deg. On the recording's held-out frames
-    // it does beat zero-fill (its card); a clean plane wave is not what it learned. A fine-tune that kept
-    // analytic plane waves among its samples (awr1843-usrr-sparse: a quarter; bench/models/finetune_mix.sh)
-    // is asserted like the paper-16ch models: measured error 0.46, peak 0.99 deg off at broadside. Recorded in
-    // docs/training.md ("Shipped models"); the figures are printed here.
-    const bool asserted = m.radar_name == "paper-16ch" || m.analytic_mix > 0;
-    if (asserted) ++checked;
+    // Every shipped model is asserted. The awr1843 models calibrate the array with the device errors fitted
+    // to the road recording (data.calibrate), and a quarter of their fine-tune's samples are analytic frames
+    // (measured: superres peaks within 0.83 deg from -30 to 30 deg, sparse 0.22 deg off at broadside).
+    // Uncalibrated, or fine-tuned on real frames alone, the superres model fails (docs/training.md, "Shipped
+    // models": bench/models/finetune_mix.sh). The figures are printed.
+    ++checked;
     const Reconstructor trained(m.checkpoint, 2);
     const std::string control_path = testing::TempDir() + "/untrained_" + m.name + ".pt";
     write_untrained_checkpoint(m.checkpoint, control_path, 12345);
@@ -201,14 +193,13 @@ TEST(ShippedModels, CompletedPlaneWaveBeamformsToItsAngleAndUntrainedControlFail
       const PlaneWaveResult u = complete_plane_wave(control, m, az);
       std::printf("%s az %.1f: trained error %.3f peak %.2f; untrained error %.3f peak %.2f\n", m.name.c_str(), az,
                   r.completion_error, r.peak_azimuth_deg, u.completion_error, u.peak_azimuth_deg);
-      if (!asserted) continue;
       EXPECT_LT(r.completion_error, kCompletionTolerance);
       EXPECT_NEAR(r.peak_azimuth_deg, az, kAngleToleranceDeg);
       EXPECT_GT(u.completion_error, kCompletionTolerance) << "the untrained control passes: the check is too loose";
     }
     fs::remove(control_path);
   }
-  EXPECT_GE(checked, 4) << "the paper-16ch superres, sparse and missing models and awr1843-usrr-sparse";
+  EXPECT_GE(checked, 5) << "the three paper-16ch models and the two awr1843-usrr models";
 }
 
 TEST(ShippedModels, ExportedModelCannotBeResumed) {
