@@ -154,6 +154,17 @@ TEST_F(Calibration, CheckpointCarriesItAndInferenceRemovesTheSameErrors) {
     EXPECT_LT(max_abs_difference(model.ula_range_doppler(adc), want), kRelTol * max_abs(want));
     EXPECT_LT(max_abs_difference(model.ula_range_doppler(adc, radar_), want), kRelTol * max_abs(want));
   }
+  // Fine-tuning it on frames that reach it uncalibrated is refused.
+  TrainOptions f = o;
+  f.out_dir = test::temp_dir("cal_finetune");
+  f.init_checkpoint = s.best_path;
+  f.config.data.calibrate = false;
+  try {
+    train_model(f);
+    FAIL() << "fine-tuned a calibrated model on uncalibrated frames";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("set data.calibrate"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

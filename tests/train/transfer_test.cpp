@@ -4,8 +4,10 @@
 #include <nlohmann/json.hpp>
 
 #include "r2s2/core/baselines.h"
+#include "r2s2/core/dataset.h"
 #include "r2s2/core/error.h"
 #include "r2s2/core/io_util.h"
+#include "r2s2/train/checkpoint.h"
 #include "r2s2/train/transfer.h"
 #include "train_test_util.h"
 
@@ -157,6 +159,28 @@ TEST(Transfer, FineTuningMixesAnalyticFramesWithTheSimDevicesErrorsWhenAsked) {
   TransferOptions bad = o;
   bad.finetune_mix_fraction = 1.5;
   EXPECT_THROW(run_transfer(bad), Error);
+}
+
+TEST(Transfer, CalibratedStudyCalibratesEveryRunWithTheSimsErrors) {
+  TransferOptions o = tiny_transfer("transfer_cal", 4, 1, 2, 47, test::TinyDatasetSpec{}.noise_power);
+  // The sim records its device (as a fitted simulation does); the recordings record none.
+  std::vector<double> phases;
+  DatasetManifest m = load_dataset_manifest(o.sim_dir);
+  for (int c = 0; c < m.radar.num_virtual_channels(); ++c) phases.push_back(11.0 * c - 40.0);
+  m.provenance_json = nlohmann::json{{"kind", "analytic-test"}, {"device", {{"channel_phases_deg", phases}}}}.dump();
+  save_dataset_manifest(o.sim_dir, m);
+  o.task = TaskKind::SuperResolution;
+  o.config.data.calibrate = true;
+  o.diagnostics_frames = 0;
+  const TransferSummary s = run_transfer(o);
+  EXPECT_TRUE(s.calibrated);
+  EXPECT_TRUE(nlohmann::json::parse(read_text_file(o.out_dir + "/transfer.json"))["calibrated"].get<bool>());
+  for (const char* run : {"sim_only", "real_only_all", "sim_finetuned_all"}) {
+    SCOPED_TRACE(run);
+    EXPECT_EQ(read_checkpoint_info(o.out_dir + "/runs/" + run + "/best.pt").calibration.channel_phases_deg, phases);
+  }
+  EXPECT_EQ(train_config_from_json(read_text_file(o.out_dir + "/runs/real_only_all/config.json"), "real_only").data.calibration_from,
+            o.sim_dir);
 }
 
 }  // namespace

@@ -598,6 +598,12 @@ TrainSummary train_model(const TrainOptions& opt) {
                   opt.dataset_dir + " (radar '" + manifest.radar.name + "'): " + diff);
   }
   FrameSource source(opt.dataset_dir, cfg.data, partition, norm);
+  const DeviceErrors& init_calibration = init.info.calibration;
+  if (!init.model.empty() && !cfg.data.calibrate &&
+      (!init_calibration.channel_gains_db.empty() || !init_calibration.channel_phases_deg.empty()))
+    throw Error(opt.init_checkpoint + ": trained on a calibrated array (the device errors of " + init_calibration.source +
+                " removed), and " + opt.dataset_dir + " would reach it uncalibrated: set data.calibrate (and, for a "
+                "recording, data.calibration_from)");
   const RunFrames frames = select_frames(manifest, cfg, opt.dataset_dir);
   if (norm.mode == NormalizationMode::Fixed && !opt.resume && init.model.empty()) {
     norm.scale = cfg.data.normalization_scale > 0 ? cfg.data.normalization_scale : source.estimate_fixed_scale(frames.train);
