@@ -93,7 +93,14 @@ void add_resolution(CLI::App& app) {
     o.snr_db = parse_list(a->snr, "--snr-db");
     o.threads = threads;
     o.training_like = !a->ideal_only;
-    if (!a->data.empty()) o.device = load_device_errors(a->data, radar);
+    if (!a->data.empty()) {
+      const DeviceErrors& removed = model ? model->info().calibration : DeviceErrors{};
+      if (!removed.channel_gains_db.empty() || !removed.channel_phases_deg.empty())
+        throw Error("resolution: --data: the model " + a->model + " calibrates its array (data.calibrate), so its inputs "
+                    "carry none of the dataset's device errors; leave out --data, or give what a calibration leaves "
+                    "with --gains-db/--phases-deg");
+      o.device = load_device_errors(a->data, radar);
+    }
     if (!a->gains.empty() || !a->phases.empty()) {
       o.device = DeviceErrors{};
       if (!a->gains.empty()) o.device.channel_gains_db = parse_list(a->gains, "--gains-db");

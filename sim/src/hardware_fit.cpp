@@ -299,9 +299,8 @@ void fit_leakage_tone(const FrameStatistics& st, const FitSetup& fs, const Radar
   const Waveform& w = radar.waveform;
   const int N = w.samples_per_chirp;
   const std::vector<float> win = make_window(rdo.range_window, N);
-  // A static tone lands in the zero-Doppler bin with the Doppler window's sum, L for a unit-mean window; real
-  // sampling keeps half a real tone's amplitude in its positive-frequency bin.
-  const double doppler_gain = static_cast<double>(w.chirp_loops_per_frame) * (fs.complex_sampling ? 1.0 : 0.5);
+  // A static tone lands in the zero-Doppler bin with the Doppler window's sum, L for a unit-mean window.
+  const double doppler_gain = static_cast<double>(w.chirp_loops_per_frame);
   const std::vector<int> bins = leakage_bins(fs);
   const double frames = static_cast<double>(st.near_power.size());
   auto response = [&](double beta) {
@@ -321,16 +320,51 @@ void fit_leakage_tone(const FrameStatistics& st, const FitSetup& fs, const Radar
   const int steps = static_cast<int>(std::lround((fs.o->near_range_bins + 1) / kLeakageBinStep));
   for (int step = 0; step <= steps; ++step) {
     const double beta = step * kLeakageBinStep;
-    const cvec h = response(beta);
-    double hh = 0;
-    for (const auto& v : h) hh += std::norm(v);
     double explained = 0;
     cvec a(fs.C);
-    for (std::size_t c = 0; c < fs.C; ++c) {
-      std::complex<double> acc(0, 0);
-      for (std::size_t i = 0; i < bins.size(); ++i) acc += std::conj(h[i]) * st.near_sum[c][i] / frames;
-      a[c] = acc / hh;
-      explained += std::norm(acc) / hh;
+    if (fs.complex_sampling) {
+      const cvec h = response(beta);
+      double hh = 0;
+      for (const auto& v : h) hh += std::norm(v);
+      for (std::size_t c = 0; c < fs.C; ++c) {
+        std::complex<double> acc(0, 0);
+        for (std::size_t i = 0; i < bins.size(); ++i) acc += std::conj(h[i]) * st.near_sum[c][i] / frames;
+        a[c] = acc / hh;
+        explained += std::norm(acc) / hh;
+      }
+    } else {
+      // A real tone is (a H(beta) + conj(a) H(-beta)) / 2 in the positive bins, its image overlapping them near
+      // zero range: m = Re(a) u + Im(a) v with u = (H+ + H-) / 2, v = j (H+ - H-) / 2, solved for the two reals.
+      const cvec hp = response(beta), hm = response(-beta);
+      cvec u(bins.size()), v(bins.size());
+      for (std::size_t i = 0; i < bins.size(); ++i) {
+        u[i] = 0.5 * (hp[i] + hm[i]);
+        v[i] = std::complex<double>(0, 0.5) * (hp[i] - hm[i]);
+      }
+      double uu = 0, uv = 0, vv = 0;
+      for (std::size_t i = 0; i < bins.size(); ++i) {
+        uu += std::norm(u[i]);
+        vv += std::norm(v[i]);
+        uv += (std::conj(u[i]) * v[i]).real();
+      }
+      const double det = uu * vv - uv * uv;
+      for (std::size_t c = 0; c < fs.C; ++c) {
+        double bu = 0, bv = 0;
+        for (std::size_t i = 0; i < bins.size(); ++i) {
+          const std::complex<double> m = st.near_sum[c][i] / frames;
+          bu += (std::conj(u[i]) * m).real();
+          bv += (std::conj(v[i]) * m).real();
+        }
+        // At beta = 0 the tone is its own image (v = 0): only its real part shows.
+        if (det > 1e-12 * uu * vv && vv > 0) {
+          const double ar = (vv * bu - uv * bv) / det, ai = (uu * bv - uv * bu) / det;
+          a[c] = {ar, ai};
+          explained += ar * bu + ai * bv;
+        } else {
+          a[c] = {bu / uu, 0.0};
+          explained += bu * bu / uu;
+        }
+      }
     }
     if (energy - explained < best_residual) best_residual = energy - explained, best_beta = beta, best_a = a;
   }

@@ -163,13 +163,14 @@ std::string sim_options_to_json(const SimOptions& o) {
                    {"leakage", h.leakage},
                    {"tx_rx_leakage_db", h.tx_rx_leakage_db},
                    {"leakage_length_m", h.leakage_length_m},
-                   {"leakage_gains_db", h.leakage_gains_db},
-                   {"leakage_phases_deg", h.leakage_phases_deg},
                    {"channel_errors", h.channel_errors},
                    {"channel_gain_error_db", h.channel_gain_error_db},
                    {"channel_phase_error_deg", h.channel_phase_error_deg},
                    {"channel_gains_db", h.channel_gains_db},
                    {"channel_phases_deg", h.channel_phases_deg}};
+  // Only when given, so the options (and the part manifests that compare them) of runs without stay as before.
+  if (!h.leakage_gains_db.empty()) j["hardware"]["leakage_gains_db"] = h.leakage_gains_db;
+  if (!h.leakage_phases_deg.empty()) j["hardware"]["leakage_phases_deg"] = h.leakage_phases_deg;
   j["scene_hardware"] = o.scene_hardware;
   j["scene_channel_errors"] = o.scene_channel_errors;
   j["noise_margin_db"] = o.noise_margin_db;

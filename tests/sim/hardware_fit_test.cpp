@@ -228,6 +228,58 @@ TEST_F(HardwareFit, RecoversNoiseLeakageAndChannelErrors) {
     EXPECT_NEAR(diff[c] - (offset + slope * x[c]), 0.0, kPhaseTolDeg) << "channel " << c;
 }
 
+TEST(HardwareFitLeakage, RealSamplingFitsTheToneAndItsImage) {
+  // A real-sampled radar: a real tone near zero range overlaps its negative-frequency image in the first bins.
+  const RadarConfig radar = load_radar_config(preset("paper-16ch"));
+  const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
+  HardwareOptions truth = ideal_receiver();
+  truth.thermal_noise = true;
+  truth.noise_figure_db = 10.0;
+  truth.leakage = true;
+  truth.tx_rx_leakage_db = -20.0;
+  for (const double length_m : {0.2, 0.1}) {
+    SCOPED_TRACE("leakage length " + std::to_string(length_m) + " m");
+    truth.leakage_length_m = length_m;
+    truth.leakage_gains_db.clear();
+    truth.leakage_phases_deg.clear();
+    double mean = 0;
+    for (std::size_t c = 0; c < C; ++c) {
+      truth.leakage_gains_db.push_back(3.0 * std::cos(1.7 * static_cast<double>(c)));
+      truth.leakage_phases_deg.push_back(std::remainder(71.0 * static_cast<double>(c), 360.0));
+      mean += truth.leakage_gains_db.back() / static_cast<double>(C);
+    }
+    for (double& g : truth.leakage_gains_db) g -= mean;
+    ScratchDir dir("hardware_fit_real_sampling");
+    DatasetManifest m;
+    m.radar = radar;
+    m.provenance_json = R"({"kind": "analytic-test"})";
+    for (int i = 0; i < 3; ++i) {
+      AdcCube cube = empty_cube(radar);
+      apply_hardware(cube, radar, truth, 200 + static_cast<std::uint64_t>(i), 9);
+      write_dataset_frame(dir.path(), radar, i, cube);
+      DatasetFrame f;
+      f.index = i;
+      f.group = "g";
+      m.frames.push_back(f);
+    }
+    save_dataset_manifest(dir.path(), m);
+    sim::HardwareFitOptions o;
+    o.threads = 1;
+    const sim::HardwareFitSummary s = sim::fit_hardware(dir.path(), radar, o);
+    // As the complex-sampling fit: the 0.01-bin grid is 0.7 mm of path here; the rest is noise 40+ dB under.
+    constexpr double kLengthTolM = 0.002, kGainTolDb = 0.1, kPhaseTolDeg = 1.0, kLevelTolDb = 0.1;
+    EXPECT_NEAR(s.leakage_length_m, length_m, kLengthTolM);
+    EXPECT_NEAR(s.tx_rx_leakage_db, truth.tx_rx_leakage_db, kLevelTolDb);
+    EXPECT_LT(s.leakage_fit_residual, 0.01);
+    for (std::size_t c = 0; c < C; ++c) {
+      EXPECT_NEAR(s.leakage_gains_db[c], truth.leakage_gains_db[c], kGainTolDb) << "channel " << c;
+      EXPECT_NEAR(std::remainder(s.leakage_phases_deg[c] - (truth.leakage_phases_deg[c] - truth.leakage_phases_deg[0]), 360.0),
+                  0.0, kPhaseTolDeg)
+          << "channel " << c;
+    }
+  }
+}
+
 TEST_F(HardwareFit, OptionsRoundTripIntoSimOptions) {
   sim::HardwareFitOptions o;
   o.threads = 1;

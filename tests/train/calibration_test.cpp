@@ -125,6 +125,9 @@ TEST_F(Calibration, NeedsRecordedErrorsAndNamesTheManifest) {
   const FrameSource borrowed(ideal_, calibrated(device_), superres(), {});
   EXPECT_EQ(borrowed.calibration().channel_phases_deg, phases_);
   EXPECT_THROW(train_config_from_json(R"({"data": {"calibration_from": "sim"}})", "t"), Error);
+  // Calibrated, analytic frames must carry the errors the calibration removes.
+  EXPECT_THROW(train_config_from_json(R"({"data": {"calibrate": true}, "curriculum": {"epochs": 1, "device_errors": false}})", "t"),
+               Error);
   // Off, the config is written as before (no calibration keys); on, it round-trips.
   EXPECT_EQ(train_config_to_json(TrainConfig{}).find("calibrat"), std::string::npos);
   TrainConfig on;

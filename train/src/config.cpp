@@ -285,6 +285,8 @@ TrainConfig train_config_from_json(const std::string& text, const std::string& s
   if (top.has("optimizer")) read_optimizer(top.child("optimizer"), c.optimizer);
   if (top.has("data")) read_data(top.child("data"), c.data);
   if (top.has("curriculum")) read_curriculum(top.child("curriculum"), c.curriculum);
+  if (c.data.calibrate && c.curriculum.on() && !c.curriculum.device_errors)
+    top.fail("curriculum.device_errors", "must be true with data.calibrate: the analytic frames carry the errors the calibration removes");
   if (c.curriculum.crop_sized_frames && (c.data.crop_range_bins <= 0 || c.data.crop_doppler_bins <= 0))
     top.fail("curriculum.crop_sized_frames", "needs crops (data.crop_range_bins and data.crop_doppler_bins > 0)");
   if (c.curriculum.epochs > c.epochs)

@@ -382,8 +382,20 @@ std::unique_ptr<AnalyticFrames> curriculum_frames(const TrainConfig& cfg, const 
     // The dataset's processing, calibration included, so analytic frames are calibrated as its frames are.
     analytic->processor = std::make_shared<const RangeDopplerProcessor>(*analytic->radar, source.processing());
   }
-  if (cfg.curriculum.device_errors)
+  if (cfg.data.calibrate) {
+    // Calibrated, the analytic frames carry exactly the errors the calibration removes, so they come out as
+    // the calibrated array, with the per-channel noise scaling a calibrated recording has.
+    analytic->device = source.calibration();
+    if (!cfg.curriculum.device_from.empty()) {
+      const DeviceErrors named = load_device_errors(cfg.curriculum.device_from, radar);
+      if (named.channel_gains_db != analytic->device.channel_gains_db ||
+          named.channel_phases_deg != analytic->device.channel_phases_deg)
+        throw Error("curriculum.device_from: " + named.source + " holds other errors than the calibration removes (" +
+                    analytic->device.source + "); with data.calibrate the analytic frames carry the calibration's");
+    }
+  } else if (cfg.curriculum.device_errors) {
     analytic->device = load_device_errors(cfg.curriculum.device_from.empty() ? dataset_dir : cfg.curriculum.device_from, radar);
+  }
   if (!talk) return analytic;
   const CurriculumConfig& c = cfg.curriculum;
   std::cerr << "  curriculum: " << (c.epochs > 0 ? "epochs 1-" + std::to_string(c.epochs) : std::string("no epochs"))
