@@ -95,7 +95,7 @@ void add_resolution(CLI::App& app) {
     o.training_like = !a->ideal_only;
     if (!a->data.empty()) {
       const DeviceErrors& removed = model ? model->info().calibration : DeviceErrors{};
-      if (!removed.channel_gains_db.empty() || !removed.channel_phases_deg.empty())
+      if (!removed.ideal())
         throw Error("resolution: --data: the model " + a->model + " calibrates its array (data.calibrate), so its inputs "
                     "carry none of the dataset's device errors; leave out --data, or give what a calibration leaves "
                     "with --gains-db/--phases-deg");
@@ -107,7 +107,7 @@ void add_resolution(CLI::App& app) {
       if (!a->phases.empty()) o.device.channel_phases_deg = parse_list(a->phases, "--phases-deg");
       o.device.source = "--gains-db/--phases-deg";
     }
-    if (o.training_like && o.device.channel_gains_db.empty() && o.device.channel_phases_deg.empty())
+    if (o.training_like && o.device.ideal())
       std::cout << "note: no device errors (" << (a->data.empty() ? std::string("no --data given") : o.device.source)
                 << "); the training-like condition uses the ideal array\n";
     ChannelCompleter completer;

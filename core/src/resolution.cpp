@@ -453,7 +453,7 @@ DeviceErrors load_device_errors(const std::string& dataset_dir, const RadarConfi
   };
   read("channel_gains_db", d.channel_gains_db);
   read("channel_phases_deg", d.channel_phases_deg);
-  if (!d.channel_gains_db.empty() || !d.channel_phases_deg.empty()) d.source = path + " (provenance.device)";
+  if (!d.ideal()) d.source = path + " (provenance.device)";
   return d;
 }
 

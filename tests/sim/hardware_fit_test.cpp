@@ -38,6 +38,41 @@ std::vector<double> ramp(std::size_t n, double start, double step) {
   return v;
 }
 
+void subtract_mean(std::vector<double>& v) {
+  double mean = 0;
+  for (double x : v) mean += x / static_cast<double>(v.size());
+  for (double& x : v) x -= mean;
+}
+
+// Frames 0..n-1 of one group, as a dataset in `dir`.
+void save_frames(const std::string& dir, const RadarConfig& radar, const std::vector<AdcCube>& cubes) {
+  DatasetManifest m;
+  m.radar = radar;
+  m.provenance_json = R"({"kind": "analytic-test"})";
+  for (std::size_t i = 0; i < cubes.size(); ++i) {
+    write_dataset_frame(dir, radar, static_cast<int>(i), cubes[i]);
+    DatasetFrame f;
+    f.index = static_cast<int>(i);
+    f.group = "g";
+    m.frames.push_back(f);
+  }
+  save_dataset_manifest(dir, m);
+}
+
+// The fitted per-channel leakage against the truth (gains zero mean in dB, phases relative to channel 0):
+// read off the same tone fit as the length, to noise 30+ dB under the tone.
+void expect_leakage_channels(const sim::HardwareFitSummary& s, const HardwareOptions& truth) {
+  constexpr double kGainTolDb = 0.1, kPhaseTolDeg = 1.0;
+  ASSERT_EQ(s.leakage_gains_db.size(), truth.leakage_gains_db.size());
+  ASSERT_EQ(s.leakage_phases_deg.size(), truth.leakage_phases_deg.size());
+  for (std::size_t c = 0; c < s.leakage_gains_db.size(); ++c) {
+    EXPECT_NEAR(s.leakage_gains_db[c], truth.leakage_gains_db[c], kGainTolDb) << "channel " << c;
+    EXPECT_NEAR(std::remainder(s.leakage_phases_deg[c] - (truth.leakage_phases_deg[c] - truth.leakage_phases_deg[0]), 360.0),
+                0.0, kPhaseTolDeg)
+        << "channel " << c;
+  }
+}
+
 TEST(HardwareChannels, ExplicitGainsAndPhasesScaleEachChannel) {
   const RadarConfig radar = load_radar_config(preset("awr1843-usrr"));
   const std::size_t C = static_cast<std::size_t>(radar.num_virtual_channels());
@@ -140,12 +175,8 @@ class HardwareFit : public ::testing::Test {
       truth_.leakage_gains_db.push_back(4.0 * std::sin(0.9 * static_cast<double>(c)));
       truth_.leakage_phases_deg.push_back(std::remainder(47.0 * static_cast<double>(c * c), 360.0));
     }
-    double mean_leak = 0;
-    for (double g : truth_.leakage_gains_db) mean_leak += g;
-    for (double& g : truth_.leakage_gains_db) g -= mean_leak / static_cast<double>(C);
-    DatasetManifest m;
-    m.radar = radar_;
-    m.provenance_json = R"({"kind": "analytic-test"})";
+    subtract_mean(truth_.leakage_gains_db);
+    std::vector<AdcCube> cubes;
     const double sigma = sim::thermal_noise_sigma_v(radar_, kNoiseFigureDb);
     for (int i = 0; i < kFrames; ++i) {
       AdcCube cube = empty_cube(radar_);
@@ -164,13 +195,9 @@ class HardwareFit : public ::testing::Test {
       mover.amplitude = sigma * 100.0;
       add_point_target(cube, radar_, mover);
       apply_hardware(cube, radar_, truth_, 100 + static_cast<std::uint64_t>(i), 7);
-      write_dataset_frame(dir_.path(), radar_, i, cube);
-      DatasetFrame f;
-      f.index = i;
-      f.group = "g";
-      m.frames.push_back(f);
+      cubes.push_back(cube);
     }
-    save_dataset_manifest(dir_.path(), m);
+    save_frames(dir_.path(), radar_, cubes);
   }
   ScratchDir dir_{"hardware_fit"};
   RadarConfig radar_;
@@ -187,20 +214,13 @@ TEST_F(HardwareFit, RecoversNoiseLeakageAndChannelErrors) {
   constexpr double kNoiseFigureTolDb = 0.15;
   EXPECT_NEAR(s.noise_figure_db, kNoiseFigureDb, kNoiseFigureTolDb);
   // The leakage tone, fitted to the four frames' coherent mean over near range bins -3..6: the noise there
-  // is 30+ dB under the tone; the grid of 0.01 bin is 1.3 mm of path, so 2 mm; gains and phases read off
-  // the same fit, to noise.
-  constexpr double kLeakageTolDb = 0.1, kLeakageLengthTolM = 0.002, kLeakageGainTolDb = 0.1, kLeakagePhaseTolDeg = 1.0;
+  // is 30+ dB under the tone; the grid of 0.01 bin is 1.3 mm of path, so 2 mm.
+  constexpr double kLeakageTolDb = 0.1, kLeakageLengthTolM = 0.002;
   EXPECT_NEAR(s.tx_rx_leakage_db, kLeakageDb, kLeakageTolDb);
   EXPECT_GT(s.leakage_over_noise_db, 10.0);
   EXPECT_NEAR(s.leakage_length_m, kLeakageLengthM, kLeakageLengthTolM);
   EXPECT_LT(s.leakage_fit_residual, 0.01);
-  ASSERT_EQ(s.leakage_gains_db.size(), truth_.leakage_gains_db.size());
-  for (std::size_t c = 0; c < s.leakage_gains_db.size(); ++c) {
-    EXPECT_NEAR(s.leakage_gains_db[c], truth_.leakage_gains_db[c], kLeakageGainTolDb) << "channel " << c;
-    EXPECT_NEAR(std::remainder(s.leakage_phases_deg[c] - (truth_.leakage_phases_deg[c] - truth_.leakage_phases_deg[0]), 360.0),
-                0.0, kLeakagePhaseTolDeg)
-        << "channel " << c;
-  }
+  expect_leakage_channels(s, truth_);
   EXPECT_EQ(s.options.hardware.leakage_gains_db, s.leakage_gains_db);
   EXPECT_EQ(s.options.hardware.leakage_length_m, s.leakage_length_m);
   // Channel errors: 12 static cells at 40+ dB SNR; residual target overlap (sidelobes of the other
@@ -242,41 +262,28 @@ TEST(HardwareFitLeakage, RealSamplingFitsTheToneAndItsImage) {
     truth.leakage_length_m = length_m;
     truth.leakage_gains_db.clear();
     truth.leakage_phases_deg.clear();
-    double mean = 0;
     for (std::size_t c = 0; c < C; ++c) {
       truth.leakage_gains_db.push_back(3.0 * std::cos(1.7 * static_cast<double>(c)));
       truth.leakage_phases_deg.push_back(std::remainder(71.0 * static_cast<double>(c), 360.0));
-      mean += truth.leakage_gains_db.back() / static_cast<double>(C);
     }
-    for (double& g : truth.leakage_gains_db) g -= mean;
+    subtract_mean(truth.leakage_gains_db);
     ScratchDir dir("hardware_fit_real_sampling");
-    DatasetManifest m;
-    m.radar = radar;
-    m.provenance_json = R"({"kind": "analytic-test"})";
+    std::vector<AdcCube> cubes;
     for (int i = 0; i < 3; ++i) {
       AdcCube cube = empty_cube(radar);
       apply_hardware(cube, radar, truth, 200 + static_cast<std::uint64_t>(i), 9);
-      write_dataset_frame(dir.path(), radar, i, cube);
-      DatasetFrame f;
-      f.index = i;
-      f.group = "g";
-      m.frames.push_back(f);
+      cubes.push_back(cube);
     }
-    save_dataset_manifest(dir.path(), m);
+    save_frames(dir.path(), radar, cubes);
     sim::HardwareFitOptions o;
     o.threads = 1;
     const sim::HardwareFitSummary s = sim::fit_hardware(dir.path(), radar, o);
     // As the complex-sampling fit: the 0.01-bin grid is 0.7 mm of path here; the rest is noise 40+ dB under.
-    constexpr double kLengthTolM = 0.002, kGainTolDb = 0.1, kPhaseTolDeg = 1.0, kLevelTolDb = 0.1;
+    constexpr double kLengthTolM = 0.002, kLevelTolDb = 0.1;
     EXPECT_NEAR(s.leakage_length_m, length_m, kLengthTolM);
     EXPECT_NEAR(s.tx_rx_leakage_db, truth.tx_rx_leakage_db, kLevelTolDb);
     EXPECT_LT(s.leakage_fit_residual, 0.01);
-    for (std::size_t c = 0; c < C; ++c) {
-      EXPECT_NEAR(s.leakage_gains_db[c], truth.leakage_gains_db[c], kGainTolDb) << "channel " << c;
-      EXPECT_NEAR(std::remainder(s.leakage_phases_deg[c] - (truth.leakage_phases_deg[c] - truth.leakage_phases_deg[0]), 360.0),
-                  0.0, kPhaseTolDeg)
-          << "channel " << c;
-    }
+    expect_leakage_channels(s, truth);
   }
 }
 

@@ -112,8 +112,7 @@ PlaneWaveResult complete_plane_wave(const Reconstructor& model, const ShippedMod
   const RangeDopplerCube ideal = model.ula_range_doppler(ideal_adc);
   // A model trained calibrated removes the device errors itself (its checkpoint holds them): its cubes are
   // the calibrated array already.
-  const DeviceErrors& removed = model.info().calibration;
-  const bool calibrates = !removed.channel_gains_db.empty() || !removed.channel_phases_deg.empty();
+  const bool calibrates = !model.info().calibration.ideal();
   std::vector<bool> known = model.default_known();
   if (std::all_of(known.begin(), known.end(), [](bool k) { return k; }))
     for (std::size_t c = known.size() / 4; c < 3 * known.size() / 4; c += 2) known[c] = false;

@@ -34,7 +34,7 @@ std::string meta_to_json(const CheckpointInfo& info) {
   j["normalization"] = {{"mode", info.normalization.mode == NormalizationMode::Fixed ? "fixed" : "input_rms"},
                         {"scale", info.normalization.scale}};
   // Only when calibrated, so uncalibrated checkpoints stay as they were.
-  if (!info.calibration.channel_gains_db.empty() || !info.calibration.channel_phases_deg.empty())
+  if (!info.calibration.ideal())
     j["calibration"] = {{"channel_gains_db", info.calibration.channel_gains_db},
                         {"channel_phases_deg", info.calibration.channel_phases_deg},
                         {"source", info.calibration.source}};

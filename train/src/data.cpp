@@ -196,10 +196,11 @@ void fill_batch_slot(Batch& b, int slot, const RangeDopplerCube& cube, const std
   b.frames[slot] = frame_index;
 }
 
-RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration, int channels) {
+RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration) {
   RangeDopplerOptions o = range_doppler_options(data);
-  if (calibration.channel_gains_db.empty() && calibration.channel_phases_deg.empty()) return o;
-  o.channel_calibration.resize(static_cast<std::size_t>(channels));
+  if (calibration.ideal()) return o;
+  // A list that is given has one value per virtual channel (load_device_errors checks it).
+  o.channel_calibration.resize(std::max(calibration.channel_gains_db.size(), calibration.channel_phases_deg.size()));
   for (std::size_t c = 0; c < o.channel_calibration.size(); ++c) {
     const double gain_db = c < calibration.channel_gains_db.size() ? calibration.channel_gains_db[c] : 0.0;
     const double phase_deg = c < calibration.channel_phases_deg.size() ? calibration.channel_phases_deg[c] : 0.0;
@@ -212,7 +213,7 @@ DeviceErrors calibration_errors(const DataConfig& data, const std::string& datas
   if (!data.calibrate) return {};
   const std::string from = data.calibration_from.empty() ? dataset_dir : data.calibration_from;
   DeviceErrors e = load_device_errors(from, radar);
-  if (e.channel_gains_db.empty() && e.channel_phases_deg.empty())
+  if (e.ideal())
     throw Error(from + "/manifest.json: data.calibrate needs the device's channel errors (provenance.device), and it "
                 "records none; a recording takes them from its fitted simulation (data.calibration_from)");
   return e;
@@ -226,7 +227,7 @@ FrameSource::FrameSource(std::string dataset_dir, const DataConfig& data, Partit
     throw Error(dir_ + ": the radar '" + manifest_.radar.name + "' has a " + std::to_string(ula_.channels.size()) +
                 "-channel azimuth ULA, the partition needs " + std::to_string(partition_.ula_channels));
   calibration_ = calibration_errors(data, dir_, manifest_.radar);
-  processing_ = range_doppler_options(data, calibration_, manifest_.radar.num_virtual_channels());
+  processing_ = range_doppler_options(data, calibration_);
   processor_ = std::make_unique<RangeDopplerProcessor>(manifest_.radar, processing_);
 }
 

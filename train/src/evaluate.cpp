@@ -213,7 +213,7 @@ EvalSummary evaluate(const EvalOptions& opt) {
   model.check_radar(manifest.radar, opt.dataset_dir);
   // Calibrated as the model's training data was: every method sees the same array.
   const RangeDopplerProcessor processor(
-      manifest.radar, range_doppler_options(info.config.data, info.calibration, manifest.radar.num_virtual_channels()));
+      manifest.radar, range_doppler_options(info.config.data, info.calibration));
   make_directories(opt.out_dir);
   if (opt.image_frames > 0) make_directories(opt.out_dir + "/frames");
 

@@ -58,7 +58,7 @@ Reconstructor::Reconstructor(const std::string& path, int threads) : impl_(std::
   load_module_state(*impl_->net, d.model, path);
   impl_->net->eval();
   impl_->processor = std::make_unique<RangeDopplerProcessor>(
-      d.info.radar, range_doppler_options(d.info.config.data, d.info.calibration, d.info.radar.num_virtual_channels()));
+      d.info.radar, range_doppler_options(d.info.config.data, d.info.calibration));
   impl_->ula = d.info.radar.azimuth_ula();
   impl_->input_index = index_tensor(d.info.partition.model_inputs);
   impl_->in_array = mask_tensor(d.info.partition.in_array);
@@ -91,7 +91,7 @@ void Reconstructor::check_radar(const RadarConfig& radar, const std::string& sou
 
 RangeDopplerCube Reconstructor::ula_range_doppler(const AdcCube& adc, const RadarConfig& radar) const {
   check_radar(radar, "input");
-  RangeDopplerProcessor p(radar, range_doppler_options(impl_->info.config.data, impl_->info.calibration, radar.num_virtual_channels()));
+  RangeDopplerProcessor p(radar, range_doppler_options(impl_->info.config.data, impl_->info.calibration));
   return extract_ula(p.process(adc), radar);
 }
 

@@ -611,8 +611,7 @@ TrainSummary train_model(const TrainOptions& opt) {
   }
   FrameSource source(opt.dataset_dir, cfg.data, partition, norm);
   const DeviceErrors& init_calibration = init.info.calibration;
-  if (!init.model.empty() && !cfg.data.calibrate &&
-      (!init_calibration.channel_gains_db.empty() || !init_calibration.channel_phases_deg.empty()))
+  if (!init.model.empty() && !cfg.data.calibrate && !init_calibration.ideal())
     throw Error(opt.init_checkpoint + ": trained on a calibrated array (the device errors of " + init_calibration.source +
                 " removed), and " + opt.dataset_dir + " would reach it uncalibrated: set data.calibrate (and, for a "
                 "recording, data.calibration_from)");

@@ -51,6 +51,7 @@ struct DeviceErrors {
   std::vector<double> channel_gains_db;    // dB per virtual channel; empty = 0 dB everywhere
   std::vector<double> channel_phases_deg;  // deg per virtual channel; empty = 0 deg everywhere
   std::string source = "ideal array (no device errors given)";  // where they came from, for the report
+  bool ideal() const { return channel_gains_db.empty() && channel_phases_deg.empty(); }
 };
 
 // Reads provenance.device.channel_gains_db / channel_phases_deg from DATASET/manifest.json. A dataset without

@@ -83,7 +83,7 @@ void fill_batch_slot(Batch& batch, int slot, const RangeDopplerCube& ula_rd, con
 // The range-Doppler options of a DataConfig with an array calibration: each virtual channel multiplied by the
 // inverse of its device error (gain in dB, phase in deg; RangeDopplerOptions::channel_calibration). Errors with
 // empty lists calibrate nothing.
-RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration, int channels);
+RangeDopplerOptions range_doppler_options(const DataConfig& data, const DeviceErrors& calibration);
 // The errors a DataConfig calibrates `dataset_dir`'s frames with: none when calibrate is off, else
 // provenance.device of calibration_from (or of the dataset). Calibrating without recorded errors is an
 // r2s2::Error naming the manifest.
